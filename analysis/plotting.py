@@ -73,12 +73,12 @@ def axis_label(column):
     return f"{pretty(column)} ({unit})" if unit else pretty(column)
 
 
-def finish(fig, axes, title, below=False):
-    """Set the title; legend (right of, or below, the axes) where there are >= 2 series."""
+def finish(fig, axes, title, below=False, min_series=2):
+    """Set the title; legend (right of, or below, the axes) where there are >= min_series series."""
     fig.suptitle(title)
     for ax in axes:
         handles, _ = ax.get_legend_handles_labels()
-        if len(handles) < 2:
+        if len(handles) < min_series:
             continue
         if below:
             ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncols=2, markerscale=0.6)

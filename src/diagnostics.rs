@@ -8,6 +8,11 @@
 //!   the rest density of the particle's fluid.
 //! - `kinetic_energy`: `Σ m v^2 / 2` (J/m in 2-D); `potential_energy`: `-Σ m g·x` with x
 //!   measured from the origin (the tank's bottom-left corner).
+//! - `internal_energy`: `Σ m e(ρ)`, the compression energy of the equation of state
+//!   ([`EquationOfState::internal_energy`](crate::sim::eos::EquationOfState::internal_energy));
+//!   kinetic + potential + internal is what a conservative scheme keeps constant.
+//! - `leaked_fraction`: the fraction of fluid particles outside the container (through a
+//!   wall or out of the domain).
 //! - `momentum_x`, `momentum_y`: `Σ m v`.
 //! - `interface_height`: the light fluid's upper boundary, found in vertical columns of width
 //!   `bin`: in each column the highest light particle; the mean over columns.
@@ -20,7 +25,9 @@
 //!   column, the highest fluid particle within `2 dx` of the left wall (`x < 2 dx`, m).
 //! - `pressure_rms_error`: RMS of `(p - ρ0 g (H - y)) / (ρ0 g H)` over the fluid;
 //!   `bottom_pressure_error`: relative error of the mean pressure of the particles in the
-//!   lowest `2 dx` against `ρ0 g (H - ȳ)` at their mean height ȳ.
+//!   lowest `2 dx` against `ρ0 g (H - ȳ)` at their mean height ȳ; `density_rms_error`: RMS
+//!   of `(ρ - ρ_h(y)) / ρ0` with `ρ_h` the equation of state's density at the hydrostatic
+//!   pressure `ρ0 g (H - y)`.
 
 use crate::scene::Probe;
 use crate::sim::step::Simulation;
@@ -68,6 +75,12 @@ pub struct Diagnostics {
     pub pressure_rms_error: Option<f64>,
     /// Bottom-pressure relative error.
     pub bottom_pressure_error: Option<f64>,
+    /// Compression energy of the fluid.
+    pub internal_energy: f64,
+    /// Fraction of fluid particles outside the container.
+    pub leaked_fraction: f64,
+    /// RMS hydrostatic density error.
+    pub density_rms_error: Option<f64>,
 }
 
 impl Diagnostics {
@@ -94,6 +107,9 @@ impl Diagnostics {
             "column_height" => return self.column_height,
             "pressure_rms_error" => return self.pressure_rms_error,
             "bottom_pressure_error" => return self.bottom_pressure_error,
+            "internal_energy" => self.internal_energy,
+            "leaked_fraction" => self.leaked_fraction,
+            "density_rms_error" => return self.density_rms_error,
             _ => return None,
         })
     }
@@ -123,7 +139,9 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
         let m = p.mass[i];
         let v = p.vel[i];
         rho_sum += p.rho[i];
-        let err = (p.rho[i] / rest[p.kind[i].index()] - 1.0).abs();
+        let rho0 = rest[p.kind[i].index()];
+        let err = (p.rho[i] / rho0 - 1.0).abs();
+        d.internal_energy += m * sim.params.eos.internal_energy(p.rho[i], rho0);
         err_sum += err;
         d.max_density_error = d.max_density_error.max(err);
         d.kinetic_energy += 0.5 * m * v.norm2();
@@ -135,6 +153,7 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
     if n > 0 {
         d.mean_density = rho_sum / n as f64;
         d.mean_density_error = err_sum / n as f64;
+        d.leaked_fraction = sim.monitor.leaked(p) as f64 / n as f64;
     }
     d.max_speed = v2max.sqrt();
     match *probe {
@@ -157,12 +176,14 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
         Probe::Hydrostatic { depth } => {
             let dx = sim.params.spacing;
             let scale = rest[0] * g.norm() * depth;
-            let (mut sq, mut nb, mut pb, mut yb) = (0.0, 0usize, 0.0, 0.0);
+            let (mut sq, mut sq_rho, mut nb, mut pb, mut yb) = (0.0, 0.0, 0usize, 0.0, 0.0);
             for i in 0..p.len() {
                 if p.kind[i].is_fluid() {
                     let y = p.pos[i][1];
                     let reference = rest[0] * g.norm() * (depth - y);
                     sq += ((p.p[i] - reference) / scale).powi(2);
+                    let rho_h = sim.params.eos.density(reference, rest[0]);
+                    sq_rho += ((p.rho[i] - rho_h) / rest[0]).powi(2);
                     if y < 2.0 * dx {
                         nb += 1;
                         pb += p.p[i];
@@ -171,6 +192,7 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
                 }
             }
             d.pressure_rms_error = Some((sq / n.max(1) as f64).sqrt());
+            d.density_rms_error = Some((sq_rho / n.max(1) as f64).sqrt());
             if nb > 0 {
                 let (pb, yb) = (pb / nb as f64, yb / nb as f64);
                 let reference = rest[0] * g.norm() * (depth - yb);

@@ -40,3 +40,4 @@ pub mod physics;
 pub mod scene;
 pub mod setup;
 pub mod sim;
+pub mod validation;

@@ -1,4 +1,4 @@
-//! The `sphlab` command line: run, list, check and analyse experiments.
+//! The `sphlab` command line: run, list, check and analyse experiments, validate, bench.
 
 use clap::{Args, Parser, Subcommand};
 use sphlab::experiment::runner::{self, Options, Status};
@@ -28,8 +28,6 @@ enum Command {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
-    /// Turn an experiment's CSV files into charts and a report (needs Python with numpy and
-    /// matplotlib: pip install -r analysis/requirements.txt).
     /// Measure speed (particle-steps per second against size, threads, method, recording)
     /// and write the figures to CSV.
     Bench {
@@ -40,6 +38,11 @@ enum Command {
         #[arg(long)]
         quick: bool,
     },
+    /// Run the validation cases (experiments/validation/*.toml), measure each run's error
+    /// against its published reference, and write validation.csv and the charts.
+    Validate(ValidateArgs),
+    /// Turn an experiment's CSV files into charts and a report (needs Python with numpy and
+    /// matplotlib: pip install -r analysis/requirements.txt).
     Analyse {
         /// The experiment's output folder (`runs/<name>`).
         dir: PathBuf,
@@ -94,6 +97,31 @@ struct RunArgs {
     quick: bool,
 }
 
+#[derive(Args)]
+struct ValidateArgs {
+    /// Coarse resolutions and short runs (each case's `[validation.quick]`), for tests.
+    #[arg(long)]
+    quick: bool,
+    /// Output root: each case's runs under DIR/<case>, and DIR/validation.csv.
+    #[arg(long, default_value = "runs/validation")]
+    out: PathBuf,
+    /// Run only this case (hydrostatic, dam_break, rayleigh_taylor, conservation); repeatable.
+    #[arg(long = "case", value_name = "NAME")]
+    cases: Vec<String>,
+    /// Folder of the case definitions.
+    #[arg(long, default_value = "experiments/validation")]
+    definitions: PathBuf,
+    /// Runs executed at once; default: as many as cores.
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Threads in all, shared between concurrent runs; default: the cores.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Redo runs that already completed.
+    #[arg(long)]
+    force: bool,
+}
+
 fn key_value(s: &str) -> Result<(String, String), String> {
     let (k, v) = s
         .split_once('=')
@@ -135,7 +163,8 @@ fn main() -> ExitCode {
             }
         },
         Command::Run(a) => run(a),
-        Command::Analyse { dir, out } => analyse(&dir, out.as_deref()),
+        Command::Analyse { dir, out } => python("analyse.py", &dir, out.as_deref()),
+        Command::Validate(a) => validate(a),
         Command::Bench { out, quick } => match sphlab::bench::run(&out, quick) {
             Ok(rows) => {
                 print!("{}", sphlab::bench::table(&rows));
@@ -147,6 +176,19 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         },
+    }
+}
+
+/// Ctrl-C stops every run at its next step; a second Ctrl-C aborts.
+fn install_stop_handler() {
+    let handler = ctrlc::set_handler(|| {
+        if runner::STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+        eprintln!("interrupt: stopping runs cleanly (press Ctrl-C again to abort)");
+    });
+    if let Err(e) = handler {
+        eprintln!("warning: no Ctrl-C handler: {e}");
     }
 }
 
@@ -163,15 +205,7 @@ fn run(a: RunArgs) -> ExitCode {
         }
     }
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let handler = ctrlc::set_handler(|| {
-        if runner::STOP.swap(true, Ordering::SeqCst) {
-            std::process::exit(130);
-        }
-        eprintln!("interrupt: stopping runs cleanly (press Ctrl-C again to abort)");
-    });
-    if let Err(e) = handler {
-        eprintln!("warning: no Ctrl-C handler: {e}");
-    }
+    install_stop_handler();
     let mut worst = ExitCode::SUCCESS;
     for exp in &experiments {
         let threads = a.threads.unwrap_or(cores).max(1);
@@ -217,12 +251,13 @@ fn run(a: RunArgs) -> ExitCode {
     worst
 }
 
-fn analyse(dir: &std::path::Path, out: Option<&std::path::Path>) -> ExitCode {
-    let script = std::env::var_os("SPHLAB_ANALYSIS")
+/// Runs `python3 analysis/<script> DIR [--out OUT]` (the folder can be moved with
+/// `SPHLAB_ANALYSIS`), passing on its exit code.
+fn python(script: &str, dir: &std::path::Path, out: Option<&std::path::Path>) -> ExitCode {
+    let folder = std::env::var_os("SPHLAB_ANALYSIS")
         .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/analysis/analyse.py"))
-        });
+        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/analysis")));
+    let script = folder.join(script);
     let mut cmd = std::process::Command::new("python3");
     cmd.arg(&script).arg(dir);
     if let Some(o) = out {
@@ -236,4 +271,46 @@ fn analyse(dir: &std::path::Path, out: Option<&std::path::Path>) -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+fn validate(a: ValidateArgs) -> ExitCode {
+    let cases = match sphlab::validation::load(&a.definitions, &a.cases, a.quick) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    install_stop_handler();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let opts = Options {
+        out: a.out.clone(),
+        jobs: a.jobs.unwrap_or(cores).max(1),
+        threads: a.threads.unwrap_or(cores).max(1),
+        quick: false,
+        force: a.force,
+        connect: None,
+        bars: std::io::stderr().is_terminal(),
+    };
+    let rows = match sphlab::validation::run(&cases, &opts, a.quick) {
+        Ok(rows) => rows,
+        Err(e) => {
+            eprintln!("error: {}: {e}", a.out.display());
+            return ExitCode::FAILURE;
+        }
+    };
+    for r in &rows {
+        let error = r
+            .primary_error
+            .map_or("-".to_string(), |e| format!("{:.2} %", 100.0 * e));
+        eprintln!(
+            "{:<16} {:<16} resolution {:>6.1}: {} {error}",
+            r.case, r.method, r.resolution, r.status
+        );
+    }
+    eprintln!("written to {}", a.out.join("validation.csv").display());
+    if runner::STOP.load(Ordering::SeqCst) {
+        return ExitCode::from(130);
+    }
+    python("validation.py", &a.out, None)
 }

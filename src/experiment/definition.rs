@@ -185,6 +185,9 @@ pub struct Header {
     /// Charts.
     #[serde(default)]
     pub analysis: Analysis,
+    /// For a validation case (`experiments/validation/`): its metric and quick form.
+    #[serde(default)]
+    pub validation: Option<crate::validation::Section>,
 }
 
 impl RunConfig {

@@ -84,9 +84,18 @@ struct WholeFile {
     analysis: definition::Analysis,
     #[serde(default)]
     variant: Vec<Table>,
+    #[serde(default)]
+    validation: Option<crate::validation::Section>,
 }
 
-const HEADER_KEYS: [&str; 5] = ["name", "description", "sweep", "analysis", "variant"];
+const HEADER_KEYS: [&str; 6] = [
+    "name",
+    "description",
+    "sweep",
+    "analysis",
+    "variant",
+    "validation",
+];
 
 /// Applies a `[[variant]]` to a run table: each section it names (`scene`, `method`,
 /// `physics`, `run`, `output`) has its keys replaced by the variant's (`run.stability` is
@@ -126,13 +135,26 @@ impl Experiment {
         sets: &[(String, String)],
         filters: &[(String, String)],
     ) -> Result<Experiment, DefinitionError> {
+        let text = std::fs::read_to_string(file).map_err(|e| DefinitionError {
+            file: file.to_path_buf(),
+            key: None,
+            message: format!("cannot read the file: {e}"),
+        })?;
+        Self::from_text(file, text, sets, filters)
+    }
+
+    /// As [`Experiment::load`], with the definition's text given; `file` names it in errors.
+    pub fn from_text(
+        file: &Path,
+        text: String,
+        sets: &[(String, String)],
+        filters: &[(String, String)],
+    ) -> Result<Experiment, DefinitionError> {
         let err = |key: Option<&str>, message: String| DefinitionError {
             file: file.to_path_buf(),
             key: key.map(str::to_owned),
             message,
         };
-        let text = std::fs::read_to_string(file)
-            .map_err(|e| err(None, format!("cannot read the file: {e}")))?;
         let mut table: Table = toml::from_str(&text).map_err(|e| err(None, e.to_string()))?;
         // Apply --set before the strict parse so overrides are checked the same way.
         for (k, v) in sets {
@@ -152,7 +174,9 @@ impl Experiment {
         }
         let header_table: Table = table
             .iter()
-            .filter(|(k, _)| ["name", "description", "analysis"].contains(&k.as_str()))
+            .filter(|(k, _)| {
+                ["name", "description", "analysis", "validation"].contains(&k.as_str())
+            })
             .map(|(k, v)| (k.clone(), v.clone()))
             .collect();
         let header: Header = Header::deserialize_table(&header_table).map_err(|e| err(None, e))?;

@@ -430,8 +430,8 @@ fn simulate(
     }
     let sim = &setup.sim;
     let first = first.unwrap_or_default();
-    let e0 = first.kinetic_energy + first.potential_energy;
-    let e1 = last.kinetic_energy + last.potential_energy;
+    let e0 = first.kinetic_energy + first.potential_energy + first.internal_energy;
+    let e1 = last.kinetic_energy + last.potential_energy + last.internal_energy;
     let drift = if sim.time > 0.0 && e0 != 0.0 {
         (e1 - e0) / e0.abs() / sim.time
     } else {

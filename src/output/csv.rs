@@ -7,7 +7,7 @@ use std::io::BufWriter;
 use std::path::Path;
 
 /// Diagnostics columns, in order: the contract of `diagnostics.csv`.
-pub const DIAGNOSTICS_COLUMNS: [&str; 21] = [
+pub const DIAGNOSTICS_COLUMNS: [&str; 24] = [
     "step",
     "time",
     "dt",
@@ -29,6 +29,9 @@ pub const DIAGNOSTICS_COLUMNS: [&str; 21] = [
     "column_height",
     "pressure_rms_error",
     "bottom_pressure_error",
+    "internal_energy",
+    "leaked_fraction",
+    "density_rms_error",
 ];
 
 /// Writes `diagnostics.csv`.

@@ -64,6 +64,23 @@ impl EquationOfState {
         }
     }
 
+    /// Specific internal (compression) energy `e(ρ) = ∫_{ρ0}^{ρ} p(ρ')/ρ'^2 dρ'` (J/kg), the
+    /// energy a conservative SPH pressure force stores per unit mass (Monaghan 2005, §4.1).
+    /// With `x = ρ/ρ0`: linear and Tait γ = 1, `k (ln x + 1/x - 1)`; Tait,
+    /// `(k/γ) (x^(γ-1)/(γ-1) + 1/x - γ/(γ-1))`. Zero at the rest density, positive elsewhere.
+    pub fn internal_energy(&self, rho: f64, rho0: f64) -> f64 {
+        let x = rho / rho0;
+        match *self {
+            EquationOfState::Linear { k } => k * (x.ln() + 1.0 / x - 1.0),
+            EquationOfState::Tait { k, gamma, .. } if (gamma - 1.0).abs() < 1e-12 => {
+                k * (x.ln() + 1.0 / x - 1.0)
+            }
+            EquationOfState::Tait { k, gamma, .. } => {
+                k / gamma * (x.powf(gamma - 1.0) / (gamma - 1.0) + 1.0 / x - gamma / (gamma - 1.0))
+            }
+        }
+    }
+
     /// Speed of sound `sqrt(dp/dρ)` at the rest density: `sqrt(k)` for both forms.
     pub fn sound_speed(&self) -> f64 {
         match *self {

@@ -239,6 +239,13 @@ impl<const D: usize> Monitor<D> {
         }
     }
 
+    /// Fluid particles outside the container (crossed a wall or left the domain).
+    pub fn leaked(&self, p: &Particles<D>) -> usize {
+        (0..p.len())
+            .filter(|&i| p.kind[i].is_fluid() && !self.walls.contains(p.pos[i]))
+            .count()
+    }
+
     /// Checks the state after `step`.
     pub fn check(&self, p: &Particles<D>, step: u64, time: f64) -> Result<(), Failure> {
         if !step.is_multiple_of(self.limits.every) {

@@ -16,3 +16,4 @@ mod resume;
 mod runs;
 mod scenes;
 mod sweeps;
+mod validation_charts;

@@ -1,0 +1,715 @@
+//! Validation against published references (`sphlab validate`).
+//!
+//! Each case is an ordinary experiment definition in `experiments/validation/` with a
+//! `[validation]` table naming the case (the metric) and its quick form; its variants are the
+//! method families and its sweep over `scene.spacing` the resolutions. The runs go through the
+//! same runner and output layout as `sphlab run`; the metrics are then computed from each
+//! run's `diagnostics.csv` and written to `validation.csv`, one row per run, and to
+//! `<case>/comparison.csv` (simulated curves beside the reference points).
+//!
+//! Metrics (relative errors; RMS over the reference points inside the run's time span):
+//! - `hydrostatic` (Adami et al. 2012 tank): `bottom_pressure_error`, `pressure_rms_error` and
+//!   `density_error` (the `density_rms_error` diagnostic), each averaged over the last third
+//!   of the run. Primary: bottom-pressure error.
+//! - `dam_break` (n^2 = 2 column): `front_rms_error`, RMS of `(Z - Z_ref)/Z_ref` at Martin &
+//!   Moyce's points with `T = t sqrt(2g/a) <= 3`, `Z` = front / a; `koshizuka_front_rms_error`
+//!   the same against Koshizuka & Oka; `residual_height_rms_error` against Martin & Moyce's
+//!   residual column `H = η / (n^2 a)` at `τ = t sqrt(g/a)`. Primary: front against Martin &
+//!   Moyce.
+//! - `rayleigh_taylor` (He et al. 1999): `bubble_error` and `spike_error`, RMS of
+//!   `(y - y_ref)/y_ref` of the highest light and lowest heavy particle (heights over the box
+//!   height) at He et al.'s points with `t* = t sqrt(g/W) <= 4`; `growth_rate_error`, the
+//!   early growth rate σ fitted to `a(t) = a0 cosh(σ t)` (a = half the bubble-spike distance,
+//!   while `a <= 2 a0`) against the viscous linear theory `σ = sqrt(A g k + ν² k⁴) - ν k²`,
+//!   `k = 2π/W` (Chandrasekhar 1961, equal kinematic viscosities). Primary: the larger of
+//!   bubble and spike error.
+//! - `conservation` (a closed tank, dam-break start): `energy_drift_error`, `|E(T) - E(0)|`
+//!   over the initial potential energy per unit of `τ = t sqrt(g/a)`, with `E` kinetic +
+//!   potential + internal (compression) energy; `mass_error`, the largest fraction of fluid
+//!   outside the container (particle masses are constant, so mass is lost only through
+//!   walls). Primary: energy drift.
+
+pub mod reference;
+
+use crate::experiment::runner::{self, Options, Outcome, Status, SUMMARY_COLUMNS};
+use crate::experiment::{sweep, DefinitionError, Experiment, RunSpec};
+use crate::output::csv::{fmt, read_table, write_table};
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use toml::{Table, Value};
+
+/// A validation case: which metrics apply.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Case {
+    /// Hydrostatic tank.
+    Hydrostatic,
+    /// Dam break against Martin & Moyce and Koshizuka & Oka.
+    DamBreak,
+    /// Rayleigh-Taylor instability against He et al.
+    RayleighTaylor,
+    /// Mass and energy in a closed tank.
+    Conservation,
+}
+
+impl Case {
+    /// Every case.
+    pub const ALL: [Case; 4] = [
+        Case::Hydrostatic,
+        Case::DamBreak,
+        Case::RayleighTaylor,
+        Case::Conservation,
+    ];
+
+    /// The case name (`validation.csv`'s `case` column, `--case`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Case::Hydrostatic => "hydrostatic",
+            Case::DamBreak => "dam_break",
+            Case::RayleighTaylor => "rayleigh_taylor",
+            Case::Conservation => "conservation",
+        }
+    }
+
+    /// The column of the headline metric.
+    pub fn primary(self) -> &'static str {
+        match self {
+            Case::Hydrostatic => "bottom_pressure_error",
+            Case::DamBreak => "front_rms_error",
+            Case::RayleighTaylor => "bubble_error",
+            Case::Conservation => "energy_drift_error",
+        }
+    }
+}
+
+/// `[validation]` of a case definition.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Section {
+    /// The case: `hydrostatic`, `dam_break`, `rayleigh_taylor` or `conservation`.
+    pub case: Case,
+    /// What `--quick` runs instead of the full sweep.
+    pub quick: Quick,
+}
+
+/// The quick form of a case: shorter runs at coarser resolutions.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Quick {
+    /// End time of each run (s).
+    pub end_time: f64,
+    /// The `scene.spacing` values (m), replacing the sweep's.
+    pub spacing: Vec<f64>,
+}
+
+/// The error columns of `validation.csv`, in order.
+pub const ERROR_COLUMNS: [&str; 11] = [
+    "bottom_pressure_error",
+    "pressure_rms_error",
+    "density_error",
+    "front_rms_error",
+    "koshizuka_front_rms_error",
+    "residual_height_rms_error",
+    "bubble_error",
+    "spike_error",
+    "growth_rate_error",
+    "mass_error",
+    "energy_drift_error",
+];
+
+/// One row of `validation.csv`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Case name.
+    pub case: String,
+    /// Method family (the variant's name).
+    pub method: String,
+    /// Particles across the case's length (depth, column width or box width).
+    pub resolution: f64,
+    /// Fluid particles.
+    pub n_particles: String,
+    /// Values of [`ERROR_COLUMNS`].
+    pub errors: [Option<f64>; 11],
+    /// The case's headline metric.
+    pub primary_error: Option<f64>,
+    /// Wall time (s).
+    pub wall_time_s: String,
+    /// Fluid particle-steps per second.
+    pub particle_steps_per_s: String,
+    /// Run id.
+    pub run_id: String,
+    /// Run status.
+    pub status: String,
+    /// Particle spacing (m).
+    pub spacing: f64,
+    /// From `--quick`.
+    pub quick: bool,
+}
+
+/// A point of `comparison.csv`: the simulated value, and the reference where it has one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Point {
+    /// The comparison (`front_martin_moyce`, ...).
+    pub series: &'static str,
+    /// Dimensionless time.
+    pub x: f64,
+    /// Reference value, at the reference's points.
+    pub reference: Option<f64>,
+    /// Simulated value.
+    pub simulated: Option<f64>,
+}
+
+/// A loaded case: its section and the experiment to run.
+pub struct Loaded {
+    /// The case's `[validation]`.
+    pub section: Section,
+    /// The experiment (with the quick form applied when asked).
+    pub experiment: Experiment,
+}
+
+/// Reads every `*.toml` in `dir` (sorted by name), keeping the cases named in `only` (all when
+/// empty), with the quick form applied when `quick`. Every definition is checked before
+/// anything runs.
+pub fn load(dir: &Path, only: &[String], quick: bool) -> Result<Vec<Loaded>, DefinitionError> {
+    let fail = |file: &Path, key: Option<&str>, message: String| DefinitionError {
+        file: file.to_path_buf(),
+        key: key.map(str::to_owned),
+        message,
+    };
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| fail(dir, None, format!("cannot read the case folder: {e}")))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    let mut cases = Vec::new();
+    for file in files {
+        let full = Experiment::load(&file, &[], &[])?;
+        let Some(section) = full.header.validation.clone() else {
+            return Err(fail(
+                &file,
+                Some("validation"),
+                "a validation case needs a [validation] table (case, quick)".into(),
+            ));
+        };
+        if !full.swept.iter().any(|k| k == "scene.spacing") {
+            return Err(fail(
+                &file,
+                Some("sweep"),
+                "a validation case sweeps `scene.spacing` (its resolutions)".into(),
+            ));
+        }
+        if !only.is_empty() && !only.iter().any(|c| c == section.case.name()) {
+            continue;
+        }
+        let experiment = if quick {
+            let q = &section.quick;
+            if !(q.end_time > 0.0) || q.spacing.is_empty() || q.spacing.iter().any(|&s| !(s > 0.0))
+            {
+                return Err(fail(
+                    &file,
+                    Some("validation.quick"),
+                    "needs end_time > 0 and a non-empty list of spacings > 0".into(),
+                ));
+            }
+            let mut table: Table = toml::from_str(&full.text).expect("the file parsed above");
+            sweep::set_path(&mut table, "run.end_time", Value::Float(q.end_time))
+                .map_err(|m| fail(&file, Some("run.end_time"), m))?;
+            let spacing = Value::Array(q.spacing.iter().map(|&s| Value::Float(s)).collect());
+            if let Some(Value::Table(sw)) = table.get_mut("sweep") {
+                sw.insert("scene.spacing".into(), spacing);
+            }
+            let text = format!(
+                "# {} in its quick form (sphlab validate --quick)\n{}",
+                file.display(),
+                toml::to_string(&table).map_err(|e| fail(&file, None, e.to_string()))?
+            );
+            Experiment::from_text(&file, text, &[], &[])?
+        } else {
+            full
+        };
+        cases.push(Loaded {
+            section,
+            experiment,
+        });
+    }
+    for c in only {
+        if !cases.iter().any(|l| l.section.case.name() == c) {
+            let names: Vec<&str> = Case::ALL.iter().map(|c| c.name()).collect();
+            return Err(fail(
+                dir,
+                None,
+                format!("no case `{c}` in this folder (cases: {})", names.join(", ")),
+            ));
+        }
+    }
+    Ok(cases)
+}
+
+/// Runs the loaded cases with `opts` (the output root is `opts.out`), writes each case's
+/// `comparison.csv` and merges the rows into `<out>/validation.csv` (rows of cases not run
+/// now are kept). Returns the rows of the cases run now.
+pub fn run(cases: &[Loaded], opts: &Options, quick: bool) -> std::io::Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    for case in cases {
+        let exp = &case.experiment;
+        let outcomes = runner::run(exp, opts)?;
+        let root = opts.out.join(&exp.header.name);
+        let mut comparison = Vec::new();
+        for (spec, outcome) in exp.runs.iter().zip(&outcomes) {
+            let diagnostics = root.join("runs").join(&spec.id).join("diagnostics.csv");
+            let (row, points) = evaluate(case.section.case, spec, outcome, &diagnostics, quick)?;
+            for p in points {
+                comparison.push(vec![
+                    row.run_id.clone(),
+                    row.method.clone(),
+                    fmt(row.resolution),
+                    p.series.to_string(),
+                    fmt(p.x),
+                    p.reference.map(fmt).unwrap_or_default(),
+                    p.simulated.map(fmt).unwrap_or_default(),
+                ]);
+            }
+            rows.push(row);
+        }
+        if !comparison.is_empty() {
+            let header: Vec<String> = [
+                "run_id",
+                "method",
+                "resolution",
+                "series",
+                "x",
+                "reference",
+                "simulated",
+            ]
+            .map(String::from)
+            .to_vec();
+            write_table(&root.join("comparison.csv"), &header, &comparison)?;
+        }
+    }
+    write_validation_csv(&opts.out.join("validation.csv"), &rows)?;
+    Ok(rows)
+}
+
+/// The header of `validation.csv`.
+pub fn columns() -> Vec<String> {
+    let mut c: Vec<String> = ["case", "method", "resolution", "n_particles"]
+        .map(String::from)
+        .to_vec();
+    c.extend(ERROR_COLUMNS.iter().map(|s| s.to_string()));
+    c.extend(
+        [
+            "primary_error",
+            "wall_time_s",
+            "particle_steps_per_s",
+            "run_id",
+            "status",
+            "spacing",
+            "quick",
+        ]
+        .map(String::from),
+    );
+    c
+}
+
+/// Writes `rows` into `path`, keeping the rows of other cases already there.
+fn write_validation_csv(path: &Path, rows: &[Row]) -> std::io::Result<()> {
+    let header = columns();
+    let mut cells: Vec<Vec<String>> = Vec::new();
+    if let Ok((old_header, old_rows)) = read_table(path) {
+        if old_header == header {
+            cells.extend(
+                old_rows
+                    .into_iter()
+                    .filter(|r| !rows.iter().any(|n| n.case == r[0])),
+            );
+        }
+    }
+    let opt = |x: Option<f64>| x.map(fmt).unwrap_or_default();
+    for r in rows {
+        let mut c = vec![
+            r.case.clone(),
+            r.method.clone(),
+            fmt(r.resolution),
+            r.n_particles.clone(),
+        ];
+        c.extend(r.errors.iter().map(|&e| opt(e)));
+        c.extend([
+            opt(r.primary_error),
+            r.wall_time_s.clone(),
+            r.particle_steps_per_s.clone(),
+            r.run_id.clone(),
+            r.status.clone(),
+            fmt(r.spacing),
+            r.quick.to_string(),
+        ]);
+        cells.push(c);
+    }
+    write_table(path, &header, &cells)
+}
+
+/// The summary value of column `name` of an outcome.
+fn summary_value(outcome: &Outcome, name: &str) -> String {
+    SUMMARY_COLUMNS
+        .iter()
+        .position(|c| *c == name)
+        .map(|i| outcome.values[i].clone())
+        .unwrap_or_default()
+}
+
+/// The row and comparison points of one run.
+fn evaluate(
+    case: Case,
+    spec: &RunSpec,
+    outcome: &Outcome,
+    diagnostics: &Path,
+    quick: bool,
+) -> std::io::Result<(Row, Vec<Point>)> {
+    let cfg = &spec.config;
+    let spacing = cfg.scene.spacing();
+    let method = spec
+        .assignments
+        .iter()
+        .find(|(k, _)| k == "variant")
+        .map(|(_, v)| v.as_str().unwrap_or_default().to_string())
+        .unwrap_or_else(|| runner::method_label(&cfg.method));
+    let mut row = Row {
+        case: case.name().into(),
+        method,
+        resolution: length(case, &cfg.scene) / spacing,
+        n_particles: summary_value(outcome, "n_fluid"),
+        errors: [None; 11],
+        primary_error: None,
+        wall_time_s: summary_value(outcome, "wall_time_s"),
+        particle_steps_per_s: summary_value(outcome, "particle_steps_per_s"),
+        run_id: spec.id.clone(),
+        status: outcome.status.as_str().into(),
+        spacing,
+        quick,
+    };
+    if outcome.status != Status::Completed {
+        return Ok((row, Vec::new()));
+    }
+    let series = Series::read(diagnostics)?;
+    let g = cfg
+        .physics
+        .gravity
+        .iter()
+        .map(|x| x * x)
+        .sum::<f64>()
+        .sqrt();
+    let mut points = Vec::new();
+    let mut set = |name: &str, value: Option<f64>| {
+        let i = ERROR_COLUMNS
+            .iter()
+            .position(|c| *c == name)
+            .expect("an error column");
+        row.errors[i] = value;
+    };
+    match (case, &cfg.scene) {
+        (Case::Hydrostatic, _) => {
+            let from = 2.0 / 3.0 * series.end_time();
+            set(
+                "bottom_pressure_error",
+                series.mean_after("bottom_pressure_error", from),
+            );
+            set(
+                "pressure_rms_error",
+                series.mean_after("pressure_rms_error", from),
+            );
+            set(
+                "density_error",
+                series.mean_after("density_rms_error", from),
+            );
+        }
+        (
+            Case::DamBreak,
+            Scene::DamBreak {
+                column_width: a,
+                column_height,
+                ..
+            },
+        ) => {
+            let front_scale = (2.0 * g / a).sqrt();
+            let z: Vec<(f64, f64)> = series
+                .pairs("front")
+                .map(|(t, x)| (t * front_scale, x / a))
+                .collect();
+            let tau_scale = (g / a).sqrt();
+            let h: Vec<(f64, f64)> = series
+                .pairs("column_height")
+                .map(|(t, y)| (t * tau_scale, y / column_height))
+                .collect();
+            let mm = reference::points(reference::MARTIN_MOYCE_FRONT, "T", "Z");
+            let ko = reference::points(reference::KOSHIZUKA_OKA_FRONT, "T", "Z");
+            let res = reference::points(reference::MARTIN_MOYCE_RESIDUAL, "tau", "H");
+            set(
+                "front_rms_error",
+                compare("front_martin_moyce", &z, &mm, 3.0, &mut points),
+            );
+            set(
+                "koshizuka_front_rms_error",
+                compare("front_koshizuka_oka", &z, &ko, 3.0, &mut points),
+            );
+            set(
+                "residual_height_rms_error",
+                compare(
+                    "residual_height_martin_moyce",
+                    &h,
+                    &res,
+                    f64::INFINITY,
+                    &mut points,
+                ),
+            );
+        }
+        (
+            Case::RayleighTaylor,
+            Scene::RayleighTaylor {
+                width,
+                height,
+                density_ratio,
+                ..
+            },
+        ) => {
+            let scale = (g / width).sqrt();
+            let bubble: Vec<(f64, f64)> = series
+                .pairs("interface_max")
+                .map(|(t, y)| (t * scale, y / height))
+                .collect();
+            let spike: Vec<(f64, f64)> = series
+                .pairs("spike_height")
+                .map(|(t, y)| (t * scale, y / height))
+                .collect();
+            let he_bubble = reference::points(reference::HE_1999, "t_star", "y_bubble");
+            let he_spike = reference::points(reference::HE_1999, "t_star", "y_spike");
+            let b = compare("bubble_he1999", &bubble, &he_bubble, 4.0, &mut points);
+            let s = compare("spike_he1999", &spike, &he_spike, 4.0, &mut points);
+            set("bubble_error", b);
+            set("spike_error", s);
+            let amplitude: Vec<(f64, f64)> = series
+                .rows()
+                .filter_map(|r| {
+                    let top = r.get("interface_max")?;
+                    Some((r.get("time")?, 0.5 * (top - r.get("spike_height")?)))
+                })
+                .collect();
+            let atwood = (density_ratio - 1.0) / (density_ratio + 1.0);
+            let k = 2.0 * std::f64::consts::PI / width;
+            let nu = cfg.physics.viscosity;
+            let theory = (atwood * g * k + nu * nu * k.powi(4)).sqrt() - nu * k * k;
+            set(
+                "growth_rate_error",
+                fit_cosh_growth(&amplitude).map(|s| (s - theory).abs() / theory),
+            );
+            row.primary_error = match (b, s) {
+                (Some(b), Some(s)) => Some(b.max(s)),
+                _ => None,
+            };
+        }
+        (
+            Case::Conservation,
+            Scene::DamBreak {
+                column_width: a, ..
+            },
+        ) => {
+            let energy: Vec<(f64, f64)> = series
+                .rows()
+                .filter_map(|r| {
+                    Some((
+                        r.get("time")?,
+                        r.get("kinetic_energy")?
+                            + r.get("potential_energy")?
+                            + r.get("internal_energy")?,
+                    ))
+                })
+                .collect();
+            let pe0 = series.pairs("potential_energy").next().map(|(_, e)| e);
+            if let (Some(&(t0, e0)), Some(&(t1, e1)), Some(pe0)) =
+                (energy.first(), energy.last(), pe0)
+            {
+                let tau = (t1 - t0) * (g / a).sqrt();
+                if tau > 0.0 && pe0 != 0.0 {
+                    set(
+                        "energy_drift_error",
+                        Some((e1 - e0).abs() / pe0.abs() / tau),
+                    );
+                }
+            }
+            set(
+                "mass_error",
+                series
+                    .pairs("leaked_fraction")
+                    .map(|(_, f)| f)
+                    .reduce(f64::max),
+            );
+        }
+        _ => {}
+    }
+    if row.primary_error.is_none() {
+        let i = ERROR_COLUMNS
+            .iter()
+            .position(|c| *c == case.primary())
+            .expect("the primary metric is an error column");
+        row.primary_error = row.errors[i];
+    }
+    Ok((row, points))
+}
+
+/// The case's length for the resolution: depth, column width, or box width.
+fn length(case: Case, scene: &Scene) -> f64 {
+    match (case, scene) {
+        (_, Scene::Hydrostatic { depth, .. }) => *depth,
+        (_, Scene::DamBreak { column_width, .. }) => *column_width,
+        (_, Scene::RayleighTaylor { width, .. }) => *width,
+        (_, Scene::Box { width, .. }) | (_, Scene::Layered { width, .. }) => *width,
+        (_, Scene::SlopedBed { column_width, .. }) => *column_width,
+    }
+}
+
+/// RMS relative error of `simulated` (a curve, linearly interpolated) at the `reference`
+/// points with `x <= x_max` inside the simulated span; also appends both to `points`.
+/// `None` when no reference point is covered.
+fn compare(
+    series: &'static str,
+    simulated: &[(f64, f64)],
+    reference: &[(f64, f64)],
+    x_max: f64,
+    points: &mut Vec<Point>,
+) -> Option<f64> {
+    points.extend(simulated.iter().map(|&(x, y)| Point {
+        series,
+        x,
+        reference: None,
+        simulated: Some(y),
+    }));
+    let (mut sq, mut n) = (0.0, 0usize);
+    for &(x, y_ref) in reference.iter().filter(|p| p.0 <= x_max) {
+        let y = interpolate(simulated, x);
+        points.push(Point {
+            series,
+            x,
+            reference: Some(y_ref),
+            simulated: y,
+        });
+        if let Some(y) = y {
+            sq += ((y - y_ref) / y_ref).powi(2);
+            n += 1;
+        }
+    }
+    (n > 0).then(|| (sq / n as f64).sqrt())
+}
+
+/// Linear interpolation in a curve sorted by x; `None` outside its span.
+pub fn interpolate(curve: &[(f64, f64)], x: f64) -> Option<f64> {
+    let k = curve.partition_point(|p| p.0 < x);
+    if k == curve.len() {
+        return None;
+    }
+    let (x1, y1) = curve[k];
+    if x1 == x {
+        return Some(y1);
+    }
+    if k == 0 {
+        return None;
+    }
+    let (x0, y0) = curve[k - 1];
+    Some(y0 + (y1 - y0) * (x - x0) / (x1 - x0))
+}
+
+/// Growth rate σ (1/s) of `a(t) = a0 cosh(σ (t - t0))`, the linear solution from rest, fitted
+/// by least squares on `ln a` over the points until `a` first exceeds `2 a0`. `None` with fewer
+/// than three points in that window.
+pub fn fit_cosh_growth(amplitude: &[(f64, f64)]) -> Option<f64> {
+    let &(t0, a0) = amplitude.first()?;
+    if !(a0 > 0.0) {
+        return None;
+    }
+    let window: Vec<(f64, f64)> = amplitude
+        .iter()
+        .take_while(|p| p.1 <= 2.0 * a0)
+        .filter(|p| p.1 > 0.0)
+        .map(|&(t, a)| (t - t0, (a / a0).ln()))
+        .collect();
+    if window.len() < 3 {
+        return None;
+    }
+    let cost = |s: f64| -> f64 {
+        window
+            .iter()
+            .map(|&(t, la)| (la - (s * t).cosh().ln()).powi(2))
+            .sum()
+    };
+    // ln cosh(σ t) grows monotonically with σ at every t > 0, so the cost is unimodal in σ.
+    let (mut lo, mut hi) = (0.0f64, 1e3f64);
+    for _ in 0..200 {
+        let m1 = lo + (hi - lo) / 3.0;
+        let m2 = hi - (hi - lo) / 3.0;
+        if cost(m1) < cost(m2) {
+            hi = m2;
+        } else {
+            lo = m1;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
+/// The diagnostics of one run, by column.
+struct Series {
+    header: Vec<String>,
+    rows: Vec<Vec<Option<f64>>>,
+}
+
+/// One row of [`Series`].
+struct SeriesRow<'a> {
+    header: &'a [String],
+    cells: &'a [Option<f64>],
+}
+
+impl SeriesRow<'_> {
+    fn get(&self, name: &str) -> Option<f64> {
+        let i = self.header.iter().position(|h| h == name)?;
+        self.cells[i]
+    }
+}
+
+impl Series {
+    fn read(path: &Path) -> std::io::Result<Series> {
+        let (header, rows) = read_table(path)
+            .map_err(|e| std::io::Error::other(format!("{}: {e}", path.display())))?;
+        let rows = rows
+            .into_iter()
+            .map(|r| r.iter().map(|c| c.parse::<f64>().ok()).collect())
+            .collect();
+        Ok(Series { header, rows })
+    }
+
+    fn rows(&self) -> impl Iterator<Item = SeriesRow<'_>> {
+        self.rows.iter().map(|cells| SeriesRow {
+            header: &self.header,
+            cells,
+        })
+    }
+
+    /// `(time, value)` of the rows where column `name` has a value.
+    fn pairs<'a>(&'a self, name: &'a str) -> impl Iterator<Item = (f64, f64)> + 'a {
+        self.rows()
+            .filter_map(move |r| Some((r.get("time")?, r.get(name)?)))
+    }
+
+    fn end_time(&self) -> f64 {
+        self.rows()
+            .filter_map(|r| r.get("time"))
+            .fold(0.0, f64::max)
+    }
+
+    /// Mean of column `name` over the rows with `time >= from`.
+    fn mean_after(&self, name: &str, from: f64) -> Option<f64> {
+        let v: Vec<f64> = self
+            .pairs(name)
+            .filter(|(t, _)| *t >= from)
+            .map(|(_, v)| v)
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+}

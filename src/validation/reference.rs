@@ -1,0 +1,47 @@
+//! Published reference data, copied into `experiments/validation/data/` with the source on the
+//! first lines of each file and compiled in, so `sphlab validate` needs no other files.
+
+/// Martin & Moyce (1952), Table 2, column n^2 = 2: surge front Z = x/a against T = t sqrt(2g/a).
+pub const MARTIN_MOYCE_FRONT: &str =
+    include_str!("../../experiments/validation/data/martin_moyce_1952_surge_front.csv");
+/// Martin & Moyce (1952), Table 6, n^2 = 2: residual column H = η/(n^2 a) against τ = t sqrt(g/a).
+pub const MARTIN_MOYCE_RESIDUAL: &str =
+    include_str!("../../experiments/validation/data/martin_moyce_1952_residual_height.csv");
+/// Koshizuka & Oka (1996): surge front Z against T, column L x 2L.
+pub const KOSHIZUKA_OKA_FRONT: &str =
+    include_str!("../../experiments/validation/data/koshizuka_oka_1996_surge_front.csv");
+/// He, Chen & Zhang (1999): bubble and spike positions against t* = t sqrt(g/W), A = 0.5.
+pub const HE_1999: &str =
+    include_str!("../../experiments/validation/data/he_1999_rayleigh_taylor.csv");
+
+/// The `(x, y)` points of columns `x` and `y` of a reference file: `#` lines are comments,
+/// then a header line and numeric rows.
+///
+/// # Panics
+/// When the embedded file lacks a column or a number: the data are fixed at compile time, and
+/// a test reads every pair used.
+pub fn points(text: &str, x: &str, y: &str) -> Vec<(f64, f64)> {
+    let mut lines = text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().expect("a header line").split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("reference data has no column `{name}`"))
+    };
+    let (ix, iy) = (col(x), col(y));
+    lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            let num = |i: usize| -> f64 {
+                cells[i]
+                    .parse()
+                    .unwrap_or_else(|_| panic!("reference data: `{}` is not a number", cells[i]))
+            };
+            (num(ix), num(iy))
+        })
+        .collect()
+}
