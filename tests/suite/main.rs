@@ -16,4 +16,5 @@ mod resume;
 mod runs;
 mod scenes;
 mod sweeps;
+mod validation;
 mod validation_charts;

@@ -1,0 +1,229 @@
+//! `sphlab validate`: the metrics' building blocks against exact answers, and the quick
+//! validation end to end, with bounds that catch regressions (WCSPH at the quick cases' finest
+//! resolution) and errors that fall from the coarsest to the finest resolution.
+
+use crate::harness::{col, expect_exit, read_csv, scratch, write};
+use sphlab::sim::eos::EquationOfState;
+use sphlab::sim::method::Eos;
+use sphlab::validation::{fit_cosh_growth, interpolate, reference};
+use std::path::Path;
+
+#[test]
+fn internal_energy_is_the_integral_of_p_over_rho_squared() {
+    let rho0 = 1000.0;
+    for eos in [
+        Eos::Linear { k: None },
+        Eos::Tait {
+            gamma: 1.0,
+            k: None,
+        },
+        Eos::Tait {
+            gamma: 3.0,
+            k: None,
+        },
+        Eos::Tait {
+            gamma: 7.0,
+            k: None,
+        },
+    ] {
+        let e = EquationOfState::new(&eos, 40.0);
+        assert_eq!(e.internal_energy(rho0, rho0), 0.0, "{eos:?}: e(ρ0) = 0");
+        for rho in [950.0, 990.0, 1003.0, 1050.0] {
+            // de/dρ = p/ρ² by central differences.
+            let d = 1e-3;
+            let slope =
+                (e.internal_energy(rho + d, rho0) - e.internal_energy(rho - d, rho0)) / (2.0 * d);
+            let expected = e.pressure(rho, rho0) / (rho * rho);
+            assert!(
+                (slope - expected).abs() < 1e-6 * expected.abs().max(1e-3),
+                "{eos:?} at ρ = {rho}: de/dρ = {slope}, p/ρ² = {expected}"
+            );
+            assert!(
+                e.internal_energy(rho, rho0) > 0.0,
+                "{eos:?}: e > 0 off rest"
+            );
+        }
+    }
+}
+
+#[test]
+fn reference_data_parse_with_their_sources() {
+    for (text, x, y, n) in [
+        (reference::MARTIN_MOYCE_FRONT, "T", "Z", 15),
+        (reference::MARTIN_MOYCE_RESIDUAL, "tau", "H", 17),
+        (reference::KOSHIZUKA_OKA_FRONT, "T", "Z", 9),
+        (reference::HE_1999, "t_star", "y_bubble", 10),
+        (reference::HE_1999, "t_star", "y_spike", 10),
+    ] {
+        assert!(text.starts_with("# "), "the source line comes first");
+        let points = reference::points(text, x, y);
+        assert_eq!(points.len(), n, "{x}, {y}");
+        assert!(points.windows(2).all(|w| w[0].0 < w[1].0), "sorted by {x}");
+    }
+}
+
+#[test]
+fn interpolation_and_cosh_growth_fit_are_exact_on_exact_data() {
+    let curve = [(0.0, 1.0), (1.0, 3.0), (2.0, 4.0)];
+    assert_eq!(interpolate(&curve, 0.5), Some(2.0));
+    assert_eq!(interpolate(&curve, 2.0), Some(4.0));
+    assert_eq!(interpolate(&curve, 0.0), Some(1.0));
+    assert_eq!(interpolate(&curve, 2.5), None);
+    assert_eq!(interpolate(&curve, -0.5), None);
+    let sigma = 10.18;
+    let a: Vec<(f64, f64)> = (0..40)
+        .map(|i| {
+            let t = 0.005 * i as f64;
+            (0.1 + t, 0.025 * (sigma * t).cosh())
+        })
+        .collect();
+    let fit = fit_cosh_growth(&a).expect("enough points");
+    assert!(
+        (fit - sigma).abs() < 1e-6,
+        "fitted σ = {fit}, exact {sigma}"
+    );
+}
+
+/// The rows of validation.csv as (case, method, resolution, column value) lookups.
+struct Table {
+    header: Vec<String>,
+    rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    fn value(&self, row: &[String], column: &str) -> Option<f64> {
+        row[col(&self.header, column)].parse().ok()
+    }
+
+    /// `(resolution, value of column)` of the completed runs of a case and method, sorted by
+    /// resolution.
+    fn series(&self, case: &str, method: &str, column: &str) -> Vec<(f64, f64)> {
+        let mut s: Vec<(f64, f64)> = self
+            .rows
+            .iter()
+            .filter(|r| {
+                r[col(&self.header, "case")] == case && r[col(&self.header, "method")] == method
+            })
+            .filter_map(|r| Some((self.value(r, "resolution")?, self.value(r, column)?)))
+            .collect();
+        s.sort_by(|a, b| a.0.total_cmp(&b.0));
+        s
+    }
+}
+
+/// Asserts the finest value is below `bound` and below the coarsest.
+fn assert_bound_and_falls(t: &Table, case: &str, method: &str, column: &str, bound: f64) {
+    let s = t.series(case, method, column);
+    assert!(
+        s.len() >= 3,
+        "{case}/{method}: three resolutions, got {s:?}"
+    );
+    let (coarse, fine) = (s[0].1, s[s.len() - 1].1);
+    assert!(
+        fine < bound,
+        "{case}/{method}: {column} {:.2} % at the finest quick resolution (bound {:.0} %): {s:?}",
+        100.0 * fine,
+        100.0 * bound
+    );
+    assert!(
+        fine < coarse,
+        "{case}/{method}: {column} does not fall from the coarsest to the finest: {s:?}"
+    );
+}
+
+#[test]
+fn quick_validation_meets_its_bounds_and_converges() {
+    let dir = scratch("validate-quick");
+    let definitions = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/validation");
+    let out = dir.join("out");
+    let stderr = expect_exit(
+        &dir,
+        &[
+            "validate",
+            "--quick",
+            "--definitions",
+            definitions.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        0,
+    );
+    let (header, rows) = read_csv(&out.join("validation.csv"));
+    assert_eq!(header, sphlab::validation::columns());
+    let t = Table { header, rows };
+    for case in [
+        "hydrostatic",
+        "dam_break",
+        "rayleigh_taylor",
+        "conservation",
+    ] {
+        assert!(
+            t.rows.iter().any(|r| r[0] == case),
+            "no rows for {case}: {stderr}"
+        );
+    }
+    assert!(t.rows.iter().all(|r| r[col(&t.header, "quick")] == "true"));
+    // Regression bounds, WCSPH at the finest quick resolution.
+    assert_bound_and_falls(&t, "rayleigh_taylor", "wcsph", "primary_error", 0.10);
+    assert_bound_and_falls(&t, "conservation", "wcsph_inviscid", "primary_error", 0.01);
+    assert_bound_and_falls(&t, "dam_break", "wcsph", "residual_height_rms_error", 0.05);
+    let front = t.series("dam_break", "wcsph", "front_rms_error");
+    assert!(
+        front.iter().all(|p| p.1 < 0.15),
+        "dam-break front within 15 % of Martin & Moyce: {front:?}"
+    );
+    let bottom = t.series("hydrostatic", "wcsph", "bottom_pressure_error");
+    assert!(
+        bottom.iter().all(|p| p.1 < 0.03),
+        "hydrostatic bottom pressure within 3 %: {bottom:?}"
+    );
+    assert_bound_and_falls(&t, "hydrostatic", "wcsph", "density_error", 1e-3);
+    // Mass stays in the tank with WCSPH.
+    for (_, m) in t.series("conservation", "wcsph", "mass_error") {
+        assert_eq!(m, 0.0, "WCSPH loses no fluid through the walls");
+    }
+    // The comparison curves and the charts.
+    for case in ["dam_break", "rayleigh_taylor"] {
+        let (h, rows) = read_csv(&out.join(case).join("comparison.csv"));
+        let reference = col(&h, "reference");
+        assert!(
+            rows.iter().any(|r| !r[reference].is_empty()),
+            "{case}: reference points in comparison.csv"
+        );
+    }
+    assert!(out.join("analysis/validation.md").is_file());
+    assert!(out.join("analysis/convergence_dam_break.svg").is_file());
+}
+
+#[test]
+fn validate_refuses_unknown_cases_and_definitions_without_a_validation_table() {
+    let dir = scratch("validate-bad");
+    let definitions = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/validation");
+    let defs = definitions.to_str().unwrap();
+    let err = expect_exit(
+        &dir,
+        &["validate", "--definitions", defs, "--case", "sloshing"],
+        2,
+    );
+    assert!(
+        err.contains("no case `sloshing`") && err.contains("dam_break"),
+        "{err}"
+    );
+    let cases = dir.join("cases");
+    std::fs::create_dir_all(&cases).unwrap();
+    write(
+        &cases,
+        "plain.toml",
+        "name = \"plain\"\n[scene]\nkind = \"box\"\n[sweep]\n\"scene.spacing\" = [0.1]\n",
+    );
+    let err = expect_exit(
+        &dir,
+        &["validate", "--definitions", cases.to_str().unwrap()],
+        2,
+    );
+    assert!(
+        err.contains("plain.toml") && err.contains("`validation`"),
+        "{err}"
+    );
+    assert!(!dir.join("runs").exists(), "nothing ran");
+}
