@@ -4,11 +4,22 @@
 //! - `wcsph`: Wendland C2 (h = 1.3 dx), continuity density with δ-SPH 0.1, Tait γ = 7,
 //!   Monaghan (1992) pressure and artificial viscosity α = 0.01, Adami walls, symplectic
 //!   position Verlet, CFL 0.2;
-//! - `report`: the report's method (poly6 density by summation with h = 3 dx, linear EOS,
-//!   Clavet force with near-pressure, Clavet viscosity, Lennard-Jones walls, forward Euler);
+//! - `report`: the report's method (poly6 density by summation with h = 3.2 dx, linear EOS,
+//!   Clavet force with near-pressure, Clavet viscosity, Lennard-Jones walls, forward Euler at
+//!   dt = 1e-4 s) with the constants calibrated in `experiments/dam_break.toml`; it becomes
+//!   unstable within a few hundred steps at 1e5 particles and more, and the rate is then per
+//!   step taken;
 //! - `cell_grid` against `all_pairs`: one density summation with each neighbour search
 //!   (the report measured the cell list 5x faster);
-//! - `wcsph` with a recording (frame every 50 steps) against without.
+//! - `wcsph` with a recording (frame every 50 steps) against without;
+//! - `standard`: the dam break at spacing 0.01 m (about 20,000 fluid particles; 0.04 m with
+//!   `--quick`) with WCSPH on 2 threads from rest to t = 0.3 s: `sim_seconds_per_hour`, the
+//!   figure that compares explicit and implicit solvers, and `front_rms_error`, the surge
+//!   front against Martin & Moyce (1952) at their points up to the time reached (as
+//!   `sphlab validate` measures it).
+//!
+//! The `case` column names which of these a row belongs to: `scaling`, `search`, `recording`
+//! or `standard`.
 //!
 //! Each case warms up, then times a fixed number of steps. Figures depend on the machine and
 //! its load: compare rows of one run, not across runs.
@@ -20,12 +31,13 @@ use crate::setup;
 use crate::sim::method::Method;
 use crate::sim::neighbours::all_pairs;
 use crate::sim::stability::Limits;
+use crate::validation::{reference, rms_relative_error};
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
 /// Columns of the benchmark CSV.
-pub const COLUMNS: [&str; 14] = [
+pub const COLUMNS: [&str; 16] = [
     "scene",
     "method",
     "dim",
@@ -40,6 +52,8 @@ pub const COLUMNS: [&str; 14] = [
     "peak_rss_mb",
     "recording",
     "sim_seconds_per_hour",
+    "case",
+    "front_rms_error",
 ];
 
 /// One measured row.
@@ -65,6 +79,10 @@ pub struct Row {
     pub recording: bool,
     /// Simulated seconds per wall hour at the measured rate.
     pub sim_seconds_per_hour: f64,
+    /// Which case: `scaling`, `search`, `recording` or `standard`.
+    pub case: &'static str,
+    /// Surge front against Martin & Moyce (standard case only).
+    pub front_rms_error: Option<f64>,
 }
 
 const WCSPH: &str = r#"
@@ -82,14 +100,14 @@ time_step = { cfl = { courant = 0.2 } }
 
 const REPORT: &str = r#"
 kernel = "poly6"
-h_factor = 3.0
+h_factor = 3.2
 density = "summation"
-eos = { linear = {} }
-pressure = { clavet2005 = { k_near = 0.0 } }
-viscosity = { clavet2005 = { sigma = 0.0, beta = 0.0 } }
-boundary = { liu2003 = {} }
+eos = { linear = { k = 2e-3 } }
+pressure = { clavet2005 = { k_near = 1e-10 } }
+viscosity = { clavet2005 = { sigma = 4e-3, beta = 0.0 } }
+boundary = { liu2003 = { d = 100.0 } }
 integrator = "forward_euler"
-time_step = { cfl = { courant = 0.2 } }
+time_step = { fixed = { dt = 1e-4 } }
 "#;
 
 fn method(text: &str) -> Method {
@@ -137,6 +155,7 @@ fn time_steps(
     warm: u64,
     steps: u64,
     record: Option<&Path>,
+    case: &'static str,
 ) -> Row {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -205,6 +224,59 @@ fn time_steps(
             rss_mb: rss_mb(),
             recording: record.is_some(),
             sim_seconds_per_hour: (s.sim.time - t0) / wall.max(1e-12) * 3600.0,
+            case,
+            front_rms_error: None,
+        }
+    })
+}
+
+/// The standard dam break at `spacing` with WCSPH on 2 threads, from rest to `end` s: the
+/// whole run is timed (the surge front is measured every 20 steps, outside the timing).
+fn standard(spacing: f64, end: f64) -> Row {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("thread pool");
+    pool.install(|| {
+        let scene: Scene = toml::from_str(&format!("kind = \"dam_break\"\nspacing = {spacing}"))
+            .expect("scene parses");
+        let physics = Physics::default();
+        let mut s = setup::build(&scene, &method(WCSPH), &physics, &Limits::default(), 1);
+        let Scene::DamBreak {
+            column_width: a, ..
+        } = scene
+        else {
+            unreachable!("the standard case is a dam break")
+        };
+        let g = physics.gravity[1].abs();
+        let mut front = Vec::new();
+        let mut wall = 0.0;
+        while s.sim.time < end {
+            if s.sim.step.is_multiple_of(20) {
+                let d = crate::diagnostics::measure(&s.sim, &s.probe);
+                front.extend(d.front.map(|x| (d.time * (2.0 * g / a).sqrt(), x / a)));
+            }
+            let start = Instant::now();
+            let failed = s.sim.advance().is_err();
+            wall += start.elapsed().as_secs_f64();
+            if failed {
+                break;
+            }
+        }
+        let reference = reference::points(reference::MARTIN_MOYCE_FRONT, "T", "Z");
+        Row {
+            method: "wcsph".into(),
+            n_particles: s.sim.particles.len(),
+            n_fluid: s.n_fluid,
+            threads: 2,
+            steps: s.sim.step,
+            wall_s: wall,
+            mean_neighbours: s.sim.mean_neighbours(),
+            rss_mb: rss_mb(),
+            recording: false,
+            sim_seconds_per_hour: s.sim.time / wall.max(1e-12) * 3600.0,
+            case: "standard",
+            front_rms_error: rms_relative_error(&front, &reference, 3.0),
         }
     })
 }
@@ -259,6 +331,8 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
             rss_mb: rss_mb(),
             recording: false,
             sim_seconds_per_hour: 0.0,
+            case: "search",
+            front_rms_error: None,
         };
         [row("all_pairs", brute), row("cell_grid", cells)]
     })
@@ -288,6 +362,7 @@ pub fn run(out: &Path, quick: bool) -> std::io::Result<Vec<Row>> {
                     10,
                     steps,
                     None,
+                    "scaling",
                 ));
                 eprintln!("bench: {name} n={n} threads={threads} done");
             }
@@ -307,9 +382,12 @@ pub fn run(out: &Path, quick: bool) -> std::io::Result<Vec<Row>> {
             10,
             steps,
             record,
+            "recording",
         ));
     }
     let _ = std::fs::remove_file(&tmp);
+    rows.push(standard(if quick { 0.04 } else { 0.01 }, 0.3));
+    eprintln!("bench: standard dam break done");
     write(out, &rows)?;
     Ok(rows)
 }
@@ -345,6 +423,10 @@ fn write(out: &Path, rows: &[Row]) -> std::io::Result<()> {
             format!("{:.1}", r.rss_mb),
             r.recording.to_string(),
             format!("{:.2}", r.sim_seconds_per_hour),
+            r.case.to_string(),
+            r.front_rms_error
+                .map(|e| format!("{e:.4}"))
+                .unwrap_or_default(),
         ])?;
     }
     w.flush()

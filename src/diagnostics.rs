@@ -21,8 +21,10 @@
 //!   `overturn`: the mixing measure, the fraction of particles on the wrong side of the
 //!   initial mean interface height (light above or heavy below); 0 when layered as at the
 //!   start, about 1 when fully overturned.
-//! - `front`: surge front, the largest x of the fluid (m); `column_height`: the residual
-//!   column, the highest fluid particle within `2 dx` of the left wall (`x < 2 dx`, m).
+//! - `front`: surge front, the largest x of the fluid inside the tank (m); `column_height`:
+//!   the residual column, the highest fluid particle within `2 dx` of the left wall
+//!   (`x < 2 dx`, m). Particles that left the tank (through a wall, or thrown over it) are
+//!   not counted.
 //! - `pressure_rms_error`: RMS of `(p - ρ0 g (H - y)) / (ρ0 g H)` over the fluid;
 //!   `bottom_pressure_error`: relative error of the mean pressure of the particles in the
 //!   lowest `2 dx` against `ρ0 g (H - ȳ)` at their mean height ȳ; `density_rms_error`: RMS
@@ -163,7 +165,7 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
             let dx = sim.params.spacing;
             let (mut front, mut column) = (0.0f64, 0.0f64);
             for i in 0..p.len() {
-                if p.kind[i].is_fluid() {
+                if p.kind[i].is_fluid() && sim.monitor.inside(p.pos[i]) {
                     front = front.max(p.pos[i][0]);
                     if p.pos[i][0] < 2.0 * dx {
                         column = column.max(p.pos[i][1]);

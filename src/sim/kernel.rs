@@ -20,6 +20,12 @@ pub trait Kernel<const D: usize>: Copy + Send + Sync {
     /// The radial derivative `dW/dr`; zero for `r >= support`. The gradient with respect to
     /// particle `i` is `∇_i W_ij = dW/dr (r_i - r_j) / r`.
     fn dw(&self, r: f64) -> f64;
+    /// `(dW/dr) / r`, so that `∇_i W_ij = (dW/dr / r) r_ij`; kernels whose derivative carries
+    /// a factor `r` give it without the division.
+    #[inline(always)]
+    fn dw_over_r(&self, r: f64) -> f64 {
+        self.dw(r) / r
+    }
 }
 
 /// Surface measure of the unit sphere times the integral `∫_0^1 f(q) q^(D-1) dq` turns a
@@ -85,6 +91,15 @@ impl<const D: usize> Kernel<D> for Poly6 {
         let d = self.h2 - r * r;
         if d > 0.0 {
             -6.0 * self.a * r * d * d
+        } else {
+            0.0
+        }
+    }
+    #[inline(always)]
+    fn dw_over_r(&self, r: f64) -> f64 {
+        let d = self.h2 - r * r;
+        if d > 0.0 {
+            -6.0 * self.a * d * d
         } else {
             0.0
         }
@@ -342,6 +357,16 @@ impl<const D: usize> Kernel<D> for WendlandC2 {
         if q < 2.0 {
             let t = 1.0 - 0.5 * q;
             -5.0 * self.alpha * q * t * t * t * self.inv_h
+        } else {
+            0.0
+        }
+    }
+    #[inline(always)]
+    fn dw_over_r(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        if q < 2.0 {
+            let t = 1.0 - 0.5 * q;
+            -5.0 * self.alpha * t * t * t * self.inv_h * self.inv_h
         } else {
             0.0
         }

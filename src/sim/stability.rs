@@ -239,10 +239,15 @@ impl<const D: usize> Monitor<D> {
         }
     }
 
+    /// True when `x` lies inside the container.
+    pub fn inside(&self, x: Vector<D>) -> bool {
+        self.walls.contains(x)
+    }
+
     /// Fluid particles outside the container (crossed a wall or left the domain).
     pub fn leaked(&self, p: &Particles<D>) -> usize {
         (0..p.len())
-            .filter(|&i| p.kind[i].is_fluid() && !self.walls.contains(p.pos[i]))
+            .filter(|&i| p.kind[i].is_fluid() && !self.inside(p.pos[i]))
             .count()
     }
 

@@ -58,6 +58,9 @@ pub struct Simulation<const D: usize> {
     grid: CellGrid<D>,
     near: Vec<f64>,
     wall_p: Vec<f64>,
+    /// Per-particle `m/ρ` and `p/ρ^2` of the last evaluation.
+    vol: Vec<f64>,
+    p_rho2: Vec<f64>,
     neighbours: Vec<u32>,
     evaluated: bool,
     has_walls: bool,
@@ -95,6 +98,8 @@ impl<const D: usize> Simulation<D> {
             grid,
             near: vec![0.0; n],
             wall_p: vec![0.0; n],
+            vol: vec![0.0; n],
+            p_rho2: vec![0.0; n],
             neighbours: vec![0; n],
             evaluated: false,
             has_walls,
@@ -542,8 +547,19 @@ impl<const D: usize> Simulation<D> {
             }
         }
 
-        // Accelerations and density rates.
+        // Accelerations and density rates. Per-particle factors first, so the pair loop
+        // divides only where a pair quantity needs it.
         let (p, rho, near) = (&p[..], &rho[..], &self.near[..]);
+        self.vol
+            .par_iter_mut()
+            .zip(self.p_rho2.par_iter_mut())
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(i, (vol, p_rho2))| {
+                *vol = mass[i] / rho[i];
+                *p_rho2 = p[i] / (rho[i] * rho[i]);
+            });
+        let (vol, p_rho2) = (&self.vol[..], &self.p_rho2[..]);
         let g = par.gravity;
         let h = par.h;
         let eta2 = 0.01 * h * h;
@@ -571,7 +587,7 @@ impl<const D: usize> Simulation<D> {
                 } else {
                     0.0
                 };
-                let vol_i = xi_m / rho_i;
+                let (vol_i, p_rho2_i, inv_rho_i) = (vol[i], p_rho2[i], 1.0 / rho_i);
                 let mut a = if fluid_i { g } else { Vector::ZERO };
                 let mut d = 0.0;
                 let mut n = 0u32;
@@ -580,27 +596,35 @@ impl<const D: usize> Simulation<D> {
                         return;
                     }
                     let fluid_j = kind[j].is_fluid();
-                    let r = r2.sqrt();
                     if !fluid_j && !walls_sph {
                         if let Some(lj) = lj {
                             if fluid_i {
-                                a += lj.accel(rij, r);
+                                a += lj.accel(rij, r2.sqrt());
                             }
                         }
                         return;
                     }
                     n += 1;
-                    let grad = rij * (k.dw(r) / r);
+                    let dw_r = k.dw_over_r(r2.sqrt());
+                    let grad = rij * dw_r;
+                    // r_ij · ∇_i W_ij and 1/(r^2 + η^2), shared by diffusion and viscosity.
+                    let r_dot_grad = r2 * dw_r;
+                    let inv_r2_eta2 = 1.0 / (r2 + eta2);
                     let vij = vel[i] - vel[j];
-                    let (m_j, rho_j, p_j) = (mass[j], rho[j], p[j]);
+                    let (m_j, rho_j, vol_j) = (mass[j], rho[j], vol[j]);
                     if continuity {
-                        d += density::continuity(rho_i, m_j, rho_j, vij, grad);
+                        d += density::continuity(rho_i, vol_j, vij, grad);
                         if let Some(dhc) = delta_h_c0 {
                             // Diffusion within one fluid only: across an interface it would
                             // carry the density contrast away.
                             if fluid_i && kind[i] == kind[j] {
                                 d += density::molteni_colagrossi2009(
-                                    dhc, rho_i, rho_j, m_j, rij, r2, eta2, grad,
+                                    dhc,
+                                    rho_i,
+                                    rho_j,
+                                    vol_j,
+                                    r_dot_grad,
+                                    inv_r2_eta2,
                                 );
                             }
                         }
@@ -609,32 +633,35 @@ impl<const D: usize> Simulation<D> {
                         return;
                     }
                     a += match method.pressure {
-                        Pressure::Standard {} => pressure::standard(rho_i, p_j, m_j, rho_j, grad),
+                        Pressure::Standard {} => pressure::standard(inv_rho_i, p[j], vol_j, grad),
                         Pressure::Monaghan1992 {} => {
-                            pressure::monaghan1992(p_i, rho_i, p_j, m_j, rho_j, grad)
+                            pressure::monaghan1992(p_rho2_i, p_rho2[j], m_j, grad)
                         }
-                        Pressure::SolenthalerPajarola2008 {} => pressure::solenthaler_pajarola2008(
-                            xi_m,
-                            p_i,
-                            vol_i,
-                            p_j,
-                            m_j / rho_j,
-                            grad,
-                        ),
-                        Pressure::Clavet2005 { .. } => pressure::clavet2005(
-                            xi_m,
-                            p_j,
-                            near[j],
-                            Kernel::<D>::w(&lin, r),
-                            rij,
-                            r,
-                        ),
+                        Pressure::SolenthalerPajarola2008 {} => {
+                            pressure::solenthaler_pajarola2008(xi_m, p_i, vol_i, p[j], vol_j, grad)
+                        }
+                        Pressure::Clavet2005 { .. } => {
+                            let r = r2.sqrt();
+                            pressure::clavet2005(
+                                xi_m,
+                                p[j],
+                                near[j],
+                                Kernel::<D>::w(&lin, r),
+                                rij,
+                                r,
+                            )
+                        }
                     };
                     if let Some(visc) = &method.viscosity {
                         a += match *visc {
-                            Viscosity::Mueller2003 {} => {
-                                viscosity::mueller2003(mu_i, rho_i, m_j, rho_j, vij, lap.at(r))
-                            }
+                            Viscosity::Mueller2003 {} => viscosity::mueller2003(
+                                mu_i,
+                                rho_i,
+                                m_j,
+                                rho_j,
+                                vij,
+                                lap.at(r2.sqrt()),
+                            ),
                             Viscosity::Morris1997 {} => {
                                 let mu_j = if fluid_j {
                                     par.viscosity[kind[j].index()]
@@ -643,20 +670,39 @@ impl<const D: usize> Simulation<D> {
                                     mu_i
                                 };
                                 viscosity::morris1997(
-                                    mu_i, rho_i, mu_j, m_j, rho_j, rij, r2, eta2, vij, grad,
+                                    mu_i,
+                                    rho_i,
+                                    mu_j,
+                                    m_j,
+                                    rho_j,
+                                    r_dot_grad,
+                                    inv_r2_eta2,
+                                    vij,
                                 )
                             }
-                            Viscosity::Clavet2005 { sigma, beta } => viscosity::clavet2005(
-                                sigma,
-                                beta,
-                                xi_m,
-                                Kernel::<D>::w(&lin, r),
-                                rij,
-                                r,
-                                vij,
-                            ),
+                            Viscosity::Clavet2005 { sigma, beta } => {
+                                let r = r2.sqrt();
+                                viscosity::clavet2005(
+                                    sigma,
+                                    beta,
+                                    xi_m,
+                                    Kernel::<D>::w(&lin, r),
+                                    rij,
+                                    r,
+                                    vij,
+                                )
+                            }
                             Viscosity::Monaghan1992 { alpha, beta } => viscosity::monaghan1992(
-                                alpha, beta, c0, h, eta2, rho_i, m_j, rho_j, rij, r2, vij, grad,
+                                alpha,
+                                beta,
+                                c0,
+                                h,
+                                rho_i,
+                                m_j,
+                                rho_j,
+                                vij.dot(rij),
+                                inv_r2_eta2,
+                                grad,
                             ),
                         };
                     }

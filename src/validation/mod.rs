@@ -567,9 +567,8 @@ fn length(case: Case, scene: &Scene) -> f64 {
     }
 }
 
-/// RMS relative error of `simulated` (a curve, linearly interpolated) at the `reference`
-/// points with `x <= x_max` inside the simulated span; also appends both to `points`.
-/// `None` when no reference point is covered.
+/// [`rms_relative_error`] of `simulated` against `reference`; also appends the simulated
+/// curve and the reference points (with the simulated value there) to `points`.
 fn compare(
     series: &'static str,
     simulated: &[(f64, f64)],
@@ -583,21 +582,31 @@ fn compare(
         reference: None,
         simulated: Some(y),
     }));
-    let (mut sq, mut n) = (0.0, 0usize);
     for &(x, y_ref) in reference.iter().filter(|p| p.0 <= x_max) {
-        let y = interpolate(simulated, x);
         points.push(Point {
             series,
             x,
             reference: Some(y_ref),
-            simulated: y,
+            simulated: interpolate(simulated, x),
         });
-        if let Some(y) = y {
-            sq += ((y - y_ref) / y_ref).powi(2);
-            n += 1;
-        }
     }
-    (n > 0).then(|| (sq / n as f64).sqrt())
+    rms_relative_error(simulated, reference, x_max)
+}
+
+/// RMS of `(y - y_ref) / y_ref` of a simulated curve (linearly interpolated) at the reference
+/// points with `x <= x_max` inside the simulated span; `None` when none is covered.
+pub fn rms_relative_error(
+    simulated: &[(f64, f64)],
+    reference: &[(f64, f64)],
+    x_max: f64,
+) -> Option<f64> {
+    let errors: Vec<f64> = reference
+        .iter()
+        .filter(|p| p.0 <= x_max)
+        .filter_map(|&(x, y_ref)| Some((interpolate(simulated, x)? - y_ref) / y_ref))
+        .collect();
+    (!errors.is_empty())
+        .then(|| (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt())
 }
 
 /// Linear interpolation in a curve sorted by x; `None` outside its span.

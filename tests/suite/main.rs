@@ -1,6 +1,7 @@
 //! The integration tests, one binary made of modules.
 
 mod analysis;
+mod bench;
 mod conservation;
 mod definitions;
 mod determinism;

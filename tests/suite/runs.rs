@@ -4,7 +4,7 @@
 use crate::harness::{col, expect_exit, read_csv, scratch, summary, write};
 use std::path::Path;
 
-const DIAGNOSTICS_COLUMNS: [&str; 21] = [
+const DIAGNOSTICS_COLUMNS: [&str; 24] = [
     "step",
     "time",
     "dt",
@@ -26,6 +26,9 @@ const DIAGNOSTICS_COLUMNS: [&str; 21] = [
     "column_height",
     "pressure_rms_error",
     "bottom_pressure_error",
+    "internal_energy",
+    "leaked_fraction",
+    "density_rms_error",
 ];
 
 const SUMMARY_COLUMNS: [&str; 20] = [

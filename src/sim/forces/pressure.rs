@@ -4,30 +4,27 @@
 
 use crate::sim::vector::Vector;
 
-/// Report eq. 1.9 divided by `ρ_i`: `-(1/ρ_i) p_j (m_j/ρ_j) ∇_i W_ij`.
+/// Report eq. 1.9 divided by `ρ_i`: `-(1/ρ_i) p_j V_j ∇_i W_ij`, `V_j = m_j/ρ_j`.
 #[inline(always)]
 pub fn standard<const D: usize>(
-    rho_i: f64,
+    inv_rho_i: f64,
     p_j: f64,
-    m_j: f64,
-    rho_j: f64,
+    vol_j: f64,
     grad: Vector<D>,
 ) -> Vector<D> {
-    grad * (-p_j * m_j / (rho_j * rho_i))
+    grad * (-p_j * vol_j * inv_rho_i)
 }
 
-/// Monaghan (1992): `-m_j (p_i/ρ_i^2 + p_j/ρ_j^2) ∇_i W_ij`; antisymmetric in i and j, so
-/// momentum is conserved to round-off.
+/// Monaghan (1992): `-m_j (p_i/ρ_i^2 + p_j/ρ_j^2) ∇_i W_ij`, given each particle's
+/// `p/ρ^2`; antisymmetric in i and j, so momentum is conserved to round-off.
 #[inline(always)]
 pub fn monaghan1992<const D: usize>(
-    p_i: f64,
-    rho_i: f64,
-    p_j: f64,
+    p_rho2_i: f64,
+    p_rho2_j: f64,
     m_j: f64,
-    rho_j: f64,
     grad: Vector<D>,
 ) -> Vector<D> {
-    grad * (-m_j * (p_i / (rho_i * rho_i) + p_j / (rho_j * rho_j)))
+    grad * (-m_j * (p_rho2_i + p_rho2_j))
 }
 
 /// Solenthaler & Pajarola (2008): `-(1/m_i) (p_i V_i^2 + p_j V_j^2) ∇_i W_ij`, `V = m/ρ`

@@ -44,7 +44,8 @@ pub fn mueller2003<const D: usize>(
     vij * (-mu_i * m_j * lap / (rho_i * rho_j))
 }
 
-/// Morris et al. (1997): `m_j (μ_i + μ_j)/(ρ_i ρ_j) (r_ij · ∇W)/(r^2 + η^2) v_ij`.
+/// Morris et al. (1997): `m_j (μ_i + μ_j)/(ρ_i ρ_j) (r_ij · ∇W)/(r^2 + η^2) v_ij`, given
+/// `r_ij · ∇W` and `1/(r^2 + η^2)`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn morris1997<const D: usize>(
@@ -53,17 +54,16 @@ pub fn morris1997<const D: usize>(
     mu_j: f64,
     m_j: f64,
     rho_j: f64,
-    rij: Vector<D>,
-    r2: f64,
-    eta2: f64,
+    r_dot_grad: f64,
+    inv_r2_eta2: f64,
     vij: Vector<D>,
-    grad: Vector<D>,
 ) -> Vector<D> {
-    vij * (m_j * (mu_i + mu_j) / (rho_i * rho_j) * rij.dot(grad) / (r2 + eta2))
+    vij * (m_j * (mu_i + mu_j) / (rho_i * rho_j) * r_dot_grad * inv_r2_eta2)
 }
 
 /// Monaghan (1992) artificial viscosity: for approaching pairs (`v_ij · r_ij < 0`)
-/// `-m_j Π_ij ∇W`, `Π_ij = (-α c0 μ_ij + β μ_ij^2)/ρ̄_ij`, `μ_ij = h v_ij·r_ij/(r^2 + η^2)`.
+/// `-m_j Π_ij ∇W`, `Π_ij = (-α c0 μ_ij + β μ_ij^2)/ρ̄_ij`, `μ_ij = h v_ij·r_ij/(r^2 + η^2)`;
+/// given `v_ij · r_ij` and `1/(r^2 + η^2)`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn monaghan1992<const D: usize>(
@@ -71,20 +71,17 @@ pub fn monaghan1992<const D: usize>(
     beta: f64,
     c0: f64,
     h: f64,
-    eta2: f64,
     rho_i: f64,
     m_j: f64,
     rho_j: f64,
-    rij: Vector<D>,
-    r2: f64,
-    vij: Vector<D>,
+    v_dot_r: f64,
+    inv_r2_eta2: f64,
     grad: Vector<D>,
 ) -> Vector<D> {
-    let vr = vij.dot(rij);
-    if vr >= 0.0 {
+    if v_dot_r >= 0.0 {
         return Vector::ZERO;
     }
-    let mu = h * vr / (r2 + eta2);
+    let mu = h * v_dot_r * inv_r2_eta2;
     let pi = (-alpha * c0 * mu + beta * mu * mu) / (0.5 * (rho_i + rho_j));
     grad * (-m_j * pi)
 }

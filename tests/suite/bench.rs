@@ -1,0 +1,68 @@
+//! `sphlab bench --quick`: the CSV contract (machine line, columns, one row per case) without
+//! asserting any timing.
+
+use crate::harness::{col, expect_exit, scratch};
+
+#[test]
+fn quick_bench_writes_every_case_with_the_machine_named() {
+    let dir = scratch("bench-quick");
+    let out = dir.join("bench.csv");
+    let stdout_and_err = expect_exit(
+        &dir,
+        &["bench", "--quick", "--out", out.to_str().unwrap()],
+        0,
+    );
+    let text = std::fs::read_to_string(&out).expect("bench.csv is written");
+    let mut lines = text.lines();
+    let machine = lines.next().expect("a machine line");
+    assert!(
+        machine.starts_with("# sphlab bench: ") && machine.contains("cores"),
+        "{machine}"
+    );
+    let header: Vec<String> = lines
+        .next()
+        .expect("a header")
+        .split(',')
+        .map(String::from)
+        .collect();
+    assert_eq!(header, sphlab::bench::COLUMNS);
+    let rows: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    let get = |r: &Vec<String>, c: &str| r[col(&header, c)].clone();
+    let count = |case: &str, method: &str| {
+        rows.iter()
+            .filter(|r| get(r, "case") == case && get(r, "method") == method)
+            .count()
+    };
+    // Two sizes x two thread counts for each method.
+    assert_eq!(count("scaling", "wcsph"), 4, "{stdout_and_err}");
+    assert_eq!(count("scaling", "report"), 4);
+    assert_eq!(count("search", "all_pairs"), 1);
+    assert_eq!(count("search", "cell_grid"), 1);
+    assert_eq!(count("recording", "wcsph"), 2);
+    assert_eq!(count("standard", "wcsph"), 1);
+    for r in &rows {
+        assert_eq!(get(r, "scene"), "dam_break");
+        let rate: f64 = get(r, "particle_steps_per_s").parse().expect("a rate");
+        assert!(rate > 0.0, "{r:?}");
+        assert!(get(r, "steps").parse::<u64>().expect("steps") >= 1);
+    }
+    let recording: Vec<String> = rows
+        .iter()
+        .filter(|r| get(r, "case") == "recording")
+        .map(|r| get(r, "recording"))
+        .collect();
+    assert_eq!(recording, ["false", "true"]);
+    let standard = rows
+        .iter()
+        .find(|r| get(r, "case") == "standard")
+        .expect("the standard case");
+    let sim_per_hour: f64 = get(standard, "sim_seconds_per_hour").parse().unwrap();
+    assert!(sim_per_hour > 0.0);
+    let front: f64 = get(standard, "front_rms_error")
+        .parse()
+        .expect("the standard case measures its front");
+    assert!(front > 0.0 && front < 0.5, "front error {front}");
+}
