@@ -155,7 +155,6 @@ fn time_steps(
     warm: u64,
     steps: u64,
     record: Option<&Path>,
-    case: &'static str,
 ) -> Row {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -224,7 +223,7 @@ fn time_steps(
             rss_mb: rss_mb(),
             recording: record.is_some(),
             sim_seconds_per_hour: (s.sim.time - t0) / wall.max(1e-12) * 3600.0,
-            case,
+            case: "scaling",
             front_rms_error: None,
         }
     })
@@ -362,7 +361,6 @@ pub fn run(out: &Path, quick: bool) -> std::io::Result<Vec<Row>> {
                     10,
                     steps,
                     None,
-                    "scaling",
                 ));
                 eprintln!("bench: {name} n={n} threads={threads} done");
             }
@@ -374,7 +372,7 @@ pub fn run(out: &Path, quick: bool) -> std::io::Result<Vec<Row>> {
     let tmp = std::env::temp_dir().join(format!("sphlab-bench-{}.rrd", std::process::id()));
     let steps = steps_for(rec_n).max(100);
     for record in [None, Some(tmp.as_path())] {
-        rows.push(time_steps(
+        let mut row = time_steps(
             "wcsph",
             &dam_break(rec_n),
             &method(WCSPH),
@@ -382,8 +380,9 @@ pub fn run(out: &Path, quick: bool) -> std::io::Result<Vec<Row>> {
             10,
             steps,
             record,
-            "recording",
-        ));
+        );
+        row.case = "recording";
+        rows.push(row);
     }
     let _ = std::fs::remove_file(&tmp);
     rows.push(standard(if quick { 0.04 } else { 0.01 }, 0.3));
