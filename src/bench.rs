@@ -11,7 +11,7 @@
 //!   step taken;
 //! - `cell_grid` against `all_pairs`: one density summation with each neighbour search
 //!   (the report measured the cell list 5x faster);
-//! - `wcsph` with a recording (frame every 50 steps) against without;
+//! - `wcsph` with a recording (frame every 50 steps) against without, twice, alternating;
 //! - `standard`: the dam break at spacing 0.01 m (about 20,000 fluid particles; 0.04 m with
 //!   `--quick`) with WCSPH on 2 threads from rest to t = 0.3 s: `sim_seconds_per_hour`, the
 //!   figure that compares explicit and implicit solvers, and `front_rms_error`, the surge
@@ -371,7 +371,9 @@ pub fn run(out: &Path, quick: bool) -> std::io::Result<Vec<Row>> {
     let rec_n = if quick { 10_000 } else { 100_000 };
     let tmp = std::env::temp_dir().join(format!("sphlab-bench-{}.rrd", std::process::id()));
     let steps = steps_for(rec_n).max(100);
-    for record in [None, Some(tmp.as_path())] {
+    // Off and on twice, alternating, so a change in the machine's load shows as a
+    // difference between the two pairs rather than as recording overhead.
+    for record in [None, Some(tmp.as_path()), None, Some(tmp.as_path())] {
         let mut row = time_steps(
             "wcsph",
             &dam_break(rec_n),

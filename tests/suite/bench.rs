@@ -41,7 +41,7 @@ fn quick_bench_writes_every_case_with_the_machine_named() {
     assert_eq!(count("scaling", "report"), 4);
     assert_eq!(count("search", "all_pairs"), 1);
     assert_eq!(count("search", "cell_grid"), 1);
-    assert_eq!(count("recording", "wcsph"), 2);
+    assert_eq!(count("recording", "wcsph"), 4);
     assert_eq!(count("standard", "wcsph"), 1);
     for r in &rows {
         assert_eq!(get(r, "scene"), "dam_break");
@@ -54,7 +54,7 @@ fn quick_bench_writes_every_case_with_the_machine_named() {
         .filter(|r| get(r, "case") == "recording")
         .map(|r| get(r, "recording"))
         .collect();
-    assert_eq!(recording, ["false", "true"]);
+    assert_eq!(recording, ["false", "true", "false", "true"]);
     let standard = rows
         .iter()
         .find(|r| get(r, "case") == "standard")
