@@ -250,13 +250,14 @@ fn standard(spacing: f64, end: f64) -> Row {
         let g = physics.gravity[1].abs();
         let mut front = Vec::new();
         let mut wall = 0.0;
+        let mut failed = false;
         while s.sim.time < end {
             if s.sim.step.is_multiple_of(20) {
                 let d = crate::diagnostics::measure(&s.sim, &s.probe);
                 front.extend(d.front.map(|x| (d.time * (2.0 * g / a).sqrt(), x / a)));
             }
             let start = Instant::now();
-            let failed = s.sim.advance().is_err();
+            failed = s.sim.advance().is_err();
             wall += start.elapsed().as_secs_f64();
             if failed {
                 break;
@@ -273,9 +274,14 @@ fn standard(spacing: f64, end: f64) -> Row {
             mean_neighbours: s.sim.mean_neighbours(),
             rss_mb: rss_mb(),
             recording: false,
-            sim_seconds_per_hour: s.sim.time / wall.max(1e-12) * 3600.0,
+            // A run that blew up has no figure to compare: both are left out (0 and empty).
+            sim_seconds_per_hour: if failed {
+                0.0
+            } else {
+                s.sim.time / wall.max(1e-12) * 3600.0
+            },
             case: "standard",
-            front_rms_error: rms_relative_error(&front, &reference, 3.0),
+            front_rms_error: rms_relative_error(&front, &reference, 3.0, 0.0).filter(|_| !failed),
         }
     })
 }

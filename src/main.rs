@@ -89,7 +89,7 @@ struct RunArgs {
     #[arg(long, value_name = "URL", num_args = 0..=1,
           default_missing_value = sphlab::output::rerun::DEFAULT_URL)]
     connect: Option<String>,
-    /// Redo runs that already completed.
+    /// Redo runs that already finished (completed or unstable).
     #[arg(long)]
     force: bool,
     /// Shorten every run (`run.quick_steps` steps) for a smoke test.
@@ -117,7 +117,7 @@ struct ValidateArgs {
     /// Threads in all, shared between concurrent runs; default: the cores.
     #[arg(long)]
     threads: Option<usize>,
-    /// Redo runs that already completed.
+    /// Redo runs that already finished (completed or unstable).
     #[arg(long)]
     force: bool,
 }
@@ -312,5 +312,10 @@ fn validate(a: ValidateArgs) -> ExitCode {
     if runner::STOP.load(Ordering::SeqCst) {
         return ExitCode::from(130);
     }
-    python("validation.py", &a.out, None)
+    let charts = python("validation.py", &a.out, None);
+    if rows.iter().any(|r| r.status == Status::Error.as_str()) {
+        ExitCode::FAILURE
+    } else {
+        charts
+    }
 }

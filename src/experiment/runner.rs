@@ -33,7 +33,7 @@ pub struct Options {
     pub threads: usize,
     /// Shorten every run to `run.quick_steps` steps.
     pub quick: bool,
-    /// Redo runs that already completed.
+    /// Redo runs that already finished (completed or unstable).
     pub force: bool,
     /// Also stream to a live viewer at this address.
     pub connect: Option<String>,
@@ -163,7 +163,8 @@ pub fn run(exp: &Experiment, opts: &Options) -> std::io::Result<Vec<Outcome>> {
     Ok(all)
 }
 
-/// The stored outcome of a completed run with the same configuration, unless forced.
+/// The stored outcome of a finished run (completed, or unstable: runs are deterministic, so
+/// it would fail the same way again) with the same configuration, unless forced.
 fn previous(root: &Path, spec: &RunSpec, opts: &Options) -> Option<Outcome> {
     if opts.force {
         return None;
@@ -176,7 +177,12 @@ fn previous(root: &Path, spec: &RunSpec, opts: &Options) -> Option<Outcome> {
     let (header, rows) = read_table(&dir.join("result.csv")).ok()?;
     let row = rows.into_iter().next()?;
     let get = |c: &str| header.iter().position(|h| h == c).map(|i| row[i].clone());
-    if get("status")? != "completed" || get("quick")? != opts.quick.to_string() {
+    let status = match get("status")?.as_str() {
+        "completed" => Status::Completed,
+        "unstable" => Status::Unstable,
+        _ => return None,
+    };
+    if get("quick")? != opts.quick.to_string() {
         return None;
     }
     let values = SUMMARY_COLUMNS
@@ -185,7 +191,7 @@ fn previous(root: &Path, spec: &RunSpec, opts: &Options) -> Option<Outcome> {
         .collect();
     Some(Outcome {
         id: spec.id.clone(),
-        status: Status::Completed,
+        status,
         values,
     })
 }
@@ -607,7 +613,7 @@ impl Progress {
             (mp, pb)
         });
         if skipped > 0 && bars.is_none() {
-            eprintln!("{skipped} of {total} runs already completed: skipped (use --force to redo)");
+            eprintln!("{skipped} of {total} runs already finished: skipped (use --force to redo)");
         }
         Progress {
             bars,

@@ -244,7 +244,8 @@ impl<const D: usize> Monitor<D> {
         self.walls.contains(x)
     }
 
-    /// Fluid particles outside the container (crossed a wall or left the domain).
+    /// Fluid particles outside the container polygon (through or over a wall, or out of the
+    /// domain, which holds the container); 0 for a scene without a container polygon.
     pub fn leaked(&self, p: &Particles<D>) -> usize {
         (0..p.len())
             .filter(|&i| p.kind[i].is_fluid() && !self.inside(p.pos[i]))

@@ -17,17 +17,19 @@
 //!   residual column `H = η / (n^2 a)` at `τ = t sqrt(g/a)`. Primary: front against Martin &
 //!   Moyce.
 //! - `rayleigh_taylor` (He et al. 1999): `bubble_error` and `spike_error`, RMS of
-//!   `(y - y_ref)/y_ref` of the highest light and lowest heavy particle (heights over the box
-//!   height) at He et al.'s points with `t* = t sqrt(g/W) <= 4`; `growth_rate_error`, the
+//!   `(y - y_ref)/(y_ref - y0)` of the highest light and lowest heavy particle (heights over
+//!   the box height, y0 the mean interface): the relative error of the displacement from the
+//!   interface, at He et al.'s points with `t* = t sqrt(g/W) <= 4`; `growth_rate_error`, the
 //!   early growth rate σ fitted to `a(t) = a0 cosh(σ t)` (a = half the bubble-spike distance,
-//!   while `a <= 2 a0`) against the viscous linear theory `σ = sqrt(A g k + ν² k⁴) - ν k²`,
-//!   `k = 2π/W` (Chandrasekhar 1961, equal kinematic viscosities). Primary: the larger of
+//!   until `a` first exceeds `2 a0`) against the approximate viscous linear theory
+//!   `σ = sqrt(A g k + ν² k⁴) - ν k²`, `k = 2π/W`, for equal kinematic viscosities (after
+//!   Chandrasekhar 1961; `physics.viscosity_ratio` is taken as 1). Primary: the larger of
 //!   bubble and spike error.
-//! - `conservation` (a closed tank, dam-break start): `energy_drift_error`, `|E(T) - E(0)|`
-//!   over the initial potential energy per unit of `τ = t sqrt(g/a)`, with `E` kinetic +
-//!   potential + internal (compression) energy; `mass_error`, the largest fraction of fluid
-//!   outside the container (particle masses are constant, so mass is lost only through
-//!   walls). Primary: energy drift.
+//! - `conservation` (the dam-break tank, 3 m walls, open top): `energy_drift_error`,
+//!   `|E(T) - E(0)|` over the initial potential energy per unit of `τ = t sqrt(g/a)`, with `E`
+//!   kinetic + potential + internal (compression) energy; `mass_error`, the largest fraction
+//!   of fluid outside the tank (particle masses are constant, so mass is lost only through or
+//!   over the walls). Primary: energy drift.
 
 pub mod reference;
 
@@ -72,13 +74,22 @@ impl Case {
         }
     }
 
-    /// The column of the headline metric.
-    pub fn primary(self) -> &'static str {
+    /// The columns whose largest value is the headline metric (`primary_error`).
+    pub fn primary(self) -> &'static [&'static str] {
         match self {
-            Case::Hydrostatic => "bottom_pressure_error",
-            Case::DamBreak => "front_rms_error",
-            Case::RayleighTaylor => "bubble_error",
-            Case::Conservation => "energy_drift_error",
+            Case::Hydrostatic => &["bottom_pressure_error"],
+            Case::DamBreak => &["front_rms_error"],
+            Case::RayleighTaylor => &["bubble_error", "spike_error"],
+            Case::Conservation => &["energy_drift_error"],
+        }
+    }
+
+    /// The scene kind the case's metrics are written for.
+    fn scene(self) -> &'static str {
+        match self {
+            Case::Hydrostatic => "hydrostatic",
+            Case::DamBreak | Case::Conservation => "dam_break",
+            Case::RayleighTaylor => "rayleigh_taylor",
         }
     }
 }
@@ -193,6 +204,30 @@ pub fn load(dir: &Path, only: &[String], quick: bool) -> Result<Vec<Loaded>, Def
                 "a validation case needs a [validation] table (case, quick)".into(),
             ));
         };
+        if full.header.name != section.case.name() {
+            return Err(fail(
+                &file,
+                Some("name"),
+                format!(
+                    "a validation case is named after its case: `{}`",
+                    section.case.name()
+                ),
+            ));
+        }
+        if let Some(run) = full.runs.first() {
+            if run.config.scene.tag() != section.case.scene() {
+                return Err(fail(
+                    &file,
+                    Some("scene.kind"),
+                    format!(
+                        "case `{}` measures a `{}` scene, not `{}`",
+                        section.case.name(),
+                        section.case.scene(),
+                        run.config.scene.tag()
+                    ),
+                ));
+            }
+        }
         if !full.swept.iter().any(|k| k == "scene.spacing") {
             return Err(fail(
                 &file,
@@ -257,7 +292,12 @@ pub fn run(cases: &[Loaded], opts: &Options, quick: bool) -> std::io::Result<Vec
         let outcomes = runner::run(exp, opts)?;
         let root = opts.out.join(&exp.header.name);
         let mut comparison = Vec::new();
-        for (spec, outcome) in exp.runs.iter().zip(&outcomes) {
+        for outcome in &outcomes {
+            let spec = exp
+                .runs
+                .iter()
+                .find(|s| s.id == outcome.id)
+                .expect("every outcome is of a run of the experiment");
             let diagnostics = root.join("runs").join(&spec.id).join("diagnostics.csv");
             let (row, points) = evaluate(case.section.case, spec, outcome, &diagnostics, quick)?;
             for p in points {
@@ -377,7 +417,7 @@ fn evaluate(
     let mut row = Row {
         case: case.name().into(),
         method,
-        resolution: length(case, &cfg.scene) / spacing,
+        resolution: length(&cfg.scene) / spacing,
         n_particles: summary_value(outcome, "n_fluid"),
         errors: [None; 11],
         primary_error: None,
@@ -446,11 +486,11 @@ fn evaluate(
             let res = reference::points(reference::MARTIN_MOYCE_RESIDUAL, "tau", "H");
             set(
                 "front_rms_error",
-                compare("front_martin_moyce", &z, &mm, 3.0, &mut points),
+                compare("front_martin_moyce", &z, &mm, (3.0, 0.0), &mut points),
             );
             set(
                 "koshizuka_front_rms_error",
-                compare("front_koshizuka_oka", &z, &ko, 3.0, &mut points),
+                compare("front_koshizuka_oka", &z, &ko, (3.0, 0.0), &mut points),
             );
             set(
                 "residual_height_rms_error",
@@ -458,7 +498,7 @@ fn evaluate(
                     "residual_height_martin_moyce",
                     &h,
                     &res,
-                    f64::INFINITY,
+                    (f64::INFINITY, 0.0),
                     &mut points,
                 ),
             );
@@ -468,6 +508,7 @@ fn evaluate(
             Scene::RayleighTaylor {
                 width,
                 height,
+                interface,
                 density_ratio,
                 ..
             },
@@ -483,8 +524,11 @@ fn evaluate(
                 .collect();
             let he_bubble = reference::points(reference::HE_1999, "t_star", "y_bubble");
             let he_spike = reference::points(reference::HE_1999, "t_star", "y_spike");
-            let b = compare("bubble_he1999", &bubble, &he_bubble, 4.0, &mut points);
-            let s = compare("spike_he1999", &spike, &he_spike, 4.0, &mut points);
+            // Errors of the displacement from the mean interface, y - y0: a flat interface
+            // scores 100 %, not the few per cent a comparison of heights would give it.
+            let y0 = interface / height;
+            let b = compare("bubble_he1999", &bubble, &he_bubble, (4.0, y0), &mut points);
+            let s = compare("spike_he1999", &spike, &he_spike, (4.0, y0), &mut points);
             set("bubble_error", b);
             set("spike_error", s);
             let amplitude: Vec<(f64, f64)> = series
@@ -502,10 +546,6 @@ fn evaluate(
                 "growth_rate_error",
                 fit_cosh_growth(&amplitude).map(|s| (s - theory).abs() / theory),
             );
-            row.primary_error = match (b, s) {
-                (Some(b), Some(s)) => Some(b.max(s)),
-                _ => None,
-            };
         }
         (
             Case::Conservation,
@@ -546,24 +586,30 @@ fn evaluate(
         }
         _ => {}
     }
-    if row.primary_error.is_none() {
-        let i = ERROR_COLUMNS
-            .iter()
-            .position(|c| *c == case.primary())
-            .expect("the primary metric is an error column");
-        row.primary_error = row.errors[i];
-    }
+    row.primary_error = case
+        .primary()
+        .iter()
+        .map(|name| {
+            let i = ERROR_COLUMNS
+                .iter()
+                .position(|c| c == name)
+                .expect("the primary metrics are error columns");
+            row.errors[i]
+        })
+        .try_fold(0.0f64, |m, e| e.map(|e| m.max(e)));
     Ok((row, points))
 }
 
-/// The case's length for the resolution: depth, column width, or box width.
-fn length(case: Case, scene: &Scene) -> f64 {
-    match (case, scene) {
-        (_, Scene::Hydrostatic { depth, .. }) => *depth,
-        (_, Scene::DamBreak { column_width, .. }) => *column_width,
-        (_, Scene::RayleighTaylor { width, .. }) => *width,
-        (_, Scene::Box { width, .. }) | (_, Scene::Layered { width, .. }) => *width,
-        (_, Scene::SlopedBed { column_width, .. }) => *column_width,
+/// The scene's length for the resolution: depth, column width, or box width.
+fn length(scene: &Scene) -> f64 {
+    match scene {
+        Scene::Hydrostatic { depth, .. } => *depth,
+        Scene::DamBreak { column_width, .. } | Scene::SlopedBed { column_width, .. } => {
+            *column_width
+        }
+        Scene::RayleighTaylor { width, .. }
+        | Scene::Box { width, .. }
+        | Scene::Layered { width, .. } => *width,
     }
 }
 
@@ -573,7 +619,7 @@ fn compare(
     series: &'static str,
     simulated: &[(f64, f64)],
     reference: &[(f64, f64)],
-    x_max: f64,
+    (x_max, origin): (f64, f64),
     points: &mut Vec<Point>,
 ) -> Option<f64> {
     points.extend(simulated.iter().map(|&(x, y)| Point {
@@ -590,20 +636,22 @@ fn compare(
             simulated: interpolate(simulated, x),
         });
     }
-    rms_relative_error(simulated, reference, x_max)
+    rms_relative_error(simulated, reference, x_max, origin)
 }
 
-/// RMS of `(y - y_ref) / y_ref` of a simulated curve (linearly interpolated) at the reference
-/// points with `x <= x_max` inside the simulated span; `None` when none is covered.
+/// RMS of `(y - y_ref) / (y_ref - origin)` of a simulated curve (linearly interpolated) at the
+/// reference points with `x <= x_max` inside the simulated span: the relative error of `y`
+/// measured from `origin`; `None` when no point is covered.
 pub fn rms_relative_error(
     simulated: &[(f64, f64)],
     reference: &[(f64, f64)],
     x_max: f64,
+    origin: f64,
 ) -> Option<f64> {
     let errors: Vec<f64> = reference
         .iter()
         .filter(|p| p.0 <= x_max)
-        .filter_map(|&(x, y_ref)| Some((interpolate(simulated, x)? - y_ref) / y_ref))
+        .filter_map(|&(x, y_ref)| Some((interpolate(simulated, x)? - y_ref) / (y_ref - origin)))
         .collect();
     (!errors.is_empty())
         .then(|| (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt())
@@ -627,26 +675,28 @@ pub fn interpolate(curve: &[(f64, f64)], x: f64) -> Option<f64> {
 }
 
 /// Growth rate σ (1/s) of `a(t) = a0 cosh(σ (t - t0))`, the linear solution from rest, fitted
-/// by least squares on `ln a` over the points until `a` first exceeds `2 a0`. `None` with fewer
-/// than three points in that window.
+/// by least squares on `ln a` over the points until `a` first exceeds `2 a0`. `None` when `a`
+/// never exceeds `2 a0` (no growth phase seen) or with fewer than three points before it does.
 pub fn fit_cosh_growth(amplitude: &[(f64, f64)]) -> Option<f64> {
     let &(t0, a0) = amplitude.first()?;
     if !(a0 > 0.0) {
         return None;
     }
-    let window: Vec<(f64, f64)> = amplitude
+    let end = amplitude.iter().position(|p| p.1 > 2.0 * a0)?;
+    let window: Vec<(f64, f64)> = amplitude[..end]
         .iter()
-        .take_while(|p| p.1 <= 2.0 * a0)
         .filter(|p| p.1 > 0.0)
         .map(|&(t, a)| (t - t0, (a / a0).ln()))
         .collect();
     if window.len() < 3 {
         return None;
     }
+    // ln cosh x = |x| + ln(1 + e^(-2|x|)) - ln 2, which does not overflow.
+    let ln_cosh = |x: f64| x.abs() + (-2.0 * x.abs()).exp().ln_1p() - std::f64::consts::LN_2;
     let cost = |s: f64| -> f64 {
         window
             .iter()
-            .map(|&(t, la)| (la - (s * t).cosh().ln()).powi(2))
+            .map(|&(t, la)| (la - ln_cosh(s * t)).powi(2))
             .sum()
     };
     // ln cosh(σ t) grows monotonically with σ at every t > 0, so the cost is unimodal in σ.

@@ -78,7 +78,7 @@ fn completed_runs_are_skipped_forced_or_rerun_when_changed() {
     // Same command: both runs are skipped, nothing of theirs is rewritten, the summary stays.
     let stderr = expect_exit(&dir, &run, 0);
     assert!(
-        stderr.contains("2 of 2 runs already completed: skipped"),
+        stderr.contains("2 of 2 runs already finished: skipped"),
         "{stderr}"
     );
     assert!(stderr.contains("again: 2 completed"), "{stderr}");
@@ -90,7 +90,7 @@ fn completed_runs_are_skipped_forced_or_rerun_when_changed() {
     std::fs::remove_dir_all(root.join("runs").join(IDS[1])).expect("removing a run");
     let stderr = expect_exit(&dir, &run, 0);
     assert!(
-        stderr.contains("1 of 2 runs already completed: skipped"),
+        stderr.contains("1 of 2 runs already finished: skipped"),
         "{stderr}"
     );
     assert!(
@@ -127,7 +127,7 @@ fn completed_runs_are_skipped_forced_or_rerun_when_changed() {
     // ... and running that again skips.
     let stderr = expect_exit(&dir, &changed, 0);
     assert!(
-        stderr.contains("2 of 2 runs already completed: skipped"),
+        stderr.contains("2 of 2 runs already finished: skipped"),
         "{stderr}"
     );
     set_stamp(&files);

@@ -71,7 +71,9 @@ fn interpolation_and_cosh_growth_fit_are_exact_on_exact_data() {
     assert_eq!(interpolate(&curve, 2.5), None);
     assert_eq!(interpolate(&curve, -0.5), None);
     let sigma = 10.18;
-    let a: Vec<(f64, f64)> = (0..40)
+    let flat: Vec<(f64, f64)> = (0..40).map(|i| (0.01 * i as f64, 0.025)).collect();
+    assert_eq!(fit_cosh_growth(&flat), None, "no growth phase, no rate");
+    let a: Vec<(f64, f64)> = (0..60)
         .map(|i| {
             let t = 0.005 * i as f64;
             (0.1 + t, 0.025 * (sigma * t).cosh())
@@ -163,8 +165,26 @@ fn quick_validation_meets_its_bounds_and_converges() {
         );
     }
     assert!(t.rows.iter().all(|r| r[col(&t.header, "quick")] == "true"));
+    // The WCSPH variants complete at every quick resolution (so the bounds below check runs).
+    for (case, method) in [
+        ("hydrostatic", "wcsph"),
+        ("dam_break", "wcsph"),
+        ("rayleigh_taylor", "wcsph"),
+        ("conservation", "wcsph"),
+        ("conservation", "wcsph_inviscid"),
+    ] {
+        let statuses: Vec<&str> = t
+            .rows
+            .iter()
+            .filter(|r| r[0] == case && r[1] == method)
+            .map(|r| r[col(&t.header, "status")].as_str())
+            .collect();
+        assert_eq!(statuses, ["completed"; 3], "{case}/{method}: {stderr}");
+    }
     // Regression bounds, WCSPH at the finest quick resolution.
-    assert_bound_and_falls(&t, "rayleigh_taylor", "wcsph", "primary_error", 0.10);
+    // Rayleigh-Taylor: errors of the bubble and spike displacements, large at these coarse
+    // resolutions (45 % at W/dx = 31 when this bound was set).
+    assert_bound_and_falls(&t, "rayleigh_taylor", "wcsph", "primary_error", 0.55);
     assert_bound_and_falls(&t, "conservation", "wcsph_inviscid", "primary_error", 0.01);
     assert_bound_and_falls(&t, "dam_break", "wcsph", "residual_height_rms_error", 0.05);
     let front = t.series("dam_break", "wcsph", "front_rms_error");
@@ -223,6 +243,22 @@ fn validate_refuses_unknown_cases_and_definitions_without_a_validation_table() {
     );
     assert!(
         err.contains("plain.toml") && err.contains("`validation`"),
+        "{err}"
+    );
+    write(
+        &cases,
+        "plain.toml",
+        "name = \"dam_break\"\n[validation]\ncase = \"dam_break\"\n\
+         quick = { end_time = 0.1, spacing = [0.1] }\n[scene]\nkind = \"box\"\n\
+         [sweep]\n\"scene.spacing\" = [0.1]\n",
+    );
+    let err = expect_exit(
+        &dir,
+        &["validate", "--definitions", cases.to_str().unwrap()],
+        2,
+    );
+    assert!(
+        err.contains("`scene.kind`") && err.contains("dam_break"),
         "{err}"
     );
     assert!(!dir.join("runs").exists(), "nothing ran");

@@ -155,6 +155,11 @@ fn scratch(name: &str) -> PathBuf {
 /// Write validation.csv and dam_break/comparison.csv of `runs` into `dir`.
 fn write_folder(dir: &Path, runs: &[FakeRun]) {
     let rows: Vec<String> = runs.iter().map(FakeRun::csv_row).collect();
+    assert_eq!(
+        VALIDATION_HEADER.split(',').collect::<Vec<_>>(),
+        sphlab::validation::columns(),
+        "the fake header is validation.csv's"
+    );
     let validation = format!("{VALIDATION_HEADER}\n{}\n", rows.join("\n"));
     fs::write(dir.join("validation.csv"), validation).unwrap();
     fs::create_dir_all(dir.join("dam_break")).unwrap();
