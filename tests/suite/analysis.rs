@@ -8,6 +8,7 @@
 //! report.md. Python 3.11 with numpy and matplotlib is required: a missing one fails
 //! the test with the install command, it never skips.
 
+use crate::charts_common::{assert_chart, group_text, require_python, scratch_dir, without_defs};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -21,8 +22,6 @@ const SUMMARY_FIXED_HEADER: &str = "scene,method,n_particles,n_fluid,steps,sim_t
 wall_time_s,particle_steps_per_s,status,failure_step,failure_time,failure_reason,quick,\
 final_mean_density_error,max_mean_density_error,final_kinetic_energy,energy_drift,\
 growth_rate,time_to_lid,atwood";
-
-const INSTALL_HINT: &str = "pip install -r analysis/requirements.txt";
 
 /// Output interval of the fake diagnostics (s).
 const OUTPUT_DT: f64 = 0.01;
@@ -168,14 +167,6 @@ impl FakeRun {
     }
 }
 
-/// A fresh scratch folder, unique per process and test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sphlab-analysis-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).expect("create scratch folder");
-    dir
-}
-
 /// Write an experiment folder: experiment.toml, summary.csv and the runs' diagnostics.
 fn write_experiment(dir: &Path, definition: &str, swept_keys: &[&str], runs: &[FakeRun]) {
     fs::write(dir.join("experiment.toml"), definition).unwrap();
@@ -191,24 +182,6 @@ fn write_experiment(dir: &Path, definition: &str, swept_keys: &[&str], runs: &[F
         fs::write(run_dir.join("diagnostics.csv"), run.diagnostics_csv()).unwrap();
     }
     fs::write(dir.join("summary.csv"), summary).unwrap();
-}
-
-/// Fail (never skip) with the install command when python3, numpy or matplotlib lack.
-fn require_python() {
-    let probe = Command::new("python3")
-        .args(["-c", "import numpy, matplotlib, tomllib"])
-        .output();
-    match probe {
-        Ok(out) if out.status.success() => {}
-        Ok(out) => panic!(
-            "python3 cannot import numpy/matplotlib/tomllib ({}); run `{INSTALL_HINT}` \
-             (Python >= 3.11)",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ),
-        Err(err) => {
-            panic!("cannot run python3 ({err}); install Python >= 3.11 and run `{INSTALL_HINT}`")
-        }
-    }
 }
 
 /// Run analyse.py on `dir` with extra arguments.
@@ -236,59 +209,10 @@ fn analyse_ok(dir: &Path) -> PathBuf {
     dir.join("analysis")
 }
 
-/// Assert that `<stem>.svg` and `<stem>.png` exist and look like SVG and PNG files.
-fn assert_chart(analysis: &Path, stem: &str) {
-    let svg = fs::read_to_string(analysis.join(format!("{stem}.svg")))
-        .unwrap_or_else(|e| panic!("{stem}.svg missing: {e}"));
-    assert!(svg.contains("<svg"), "{stem}.svg is not an SVG");
-    let png = fs::read(analysis.join(format!("{stem}.png")))
-        .unwrap_or_else(|e| panic!("{stem}.png missing: {e}"));
-    assert!(png.starts_with(b"\x89PNG"), "{stem}.png is not a PNG");
-}
-
 /// Assert that no `<stem>.svg` was written.
 fn assert_no_chart(analysis: &Path, stem: &str) {
     let path = analysis.join(format!("{stem}.svg"));
     assert!(!path.exists(), "{stem}.svg should not have been written");
-}
-
-/// The text from an opening `<g ` tag at the start of `s` to its matching `</g>`.
-fn group_text(s: &str) -> &str {
-    let mut depth = 0usize;
-    let mut i = 0;
-    loop {
-        let open = s[i..].find("<g ").map(|p| p + i);
-        let close = s[i..]
-            .find("</g>")
-            .map(|p| p + i)
-            .expect("unclosed <g> in SVG");
-        match open {
-            Some(o) if o < close => {
-                depth += 1;
-                i = o + 3;
-            }
-            _ => {
-                depth -= 1;
-                i = close + 4;
-                if depth == 0 {
-                    return &s[..i];
-                }
-            }
-        }
-    }
-}
-
-/// `text` without its `<defs>...</defs>` blocks (marker shapes, not data points).
-fn without_defs(text: &str) -> String {
-    let mut out = String::new();
-    let mut rest = text;
-    while let Some(start) = rest.find("<defs>") {
-        out.push_str(&rest[..start]);
-        let end = rest[start..].find("</defs>").expect("unclosed <defs>") + start;
-        rest = &rest[end + "</defs>".len()..];
-    }
-    out.push_str(rest);
-    out
 }
 
 /// Points of one series group: its `<use>` elements (scatter), or else the M/L
@@ -381,7 +305,7 @@ description = "Fake sweep of the Tait exponent and the integrator."
 
 #[test]
 fn sweep_gives_time_series_stability_map_and_speed_accuracy() {
-    let dir = scratch("sweep");
+    let dir = scratch_dir("analysis", "sweep");
     let runs = eos_integrator_runs();
     let keys = ["method.eos.tait.gamma", "method.integrator"];
     write_experiment(&dir, EOS_INTEGRATOR_TOML, &keys, &runs);
@@ -471,7 +395,7 @@ title = "Time to lid"
 
 #[test]
 fn two_fluid_runs_give_growth_charts_and_declared_charts_replace_defaults() {
-    let dir = scratch("diapir");
+    let dir = scratch_dir("analysis", "diapir");
     let runs = diapir_runs();
     write_experiment(&dir, DIAPIR_TOML, &["scene.density_ratio"], &runs);
     let analysis = analyse_ok(&dir);
@@ -519,7 +443,7 @@ fn two_fluid_runs_give_growth_charts_and_declared_charts_replace_defaults() {
 
 #[test]
 fn particle_count_sweep_gives_status_and_cost_panels_deterministically() {
-    let dir = scratch("count");
+    let dir = scratch_dir("analysis", "count");
     let mut runs = vec![
         FakeRun::new("n400", &["400"], 1e6, 1e-3),
         FakeRun::new("n1600", &["1600"], 8e5, 1e-3),
@@ -583,7 +507,7 @@ fn assert_input_error(dir: &Path, words: &[&str]) {
 
 #[test]
 fn missing_summary_column_is_reported() {
-    let dir = scratch("missing-column");
+    let dir = scratch_dir("analysis", "missing-column");
     let runs = eos_integrator_runs();
     let keys = ["method.eos.tait.gamma", "method.integrator"];
     write_experiment(&dir, EOS_INTEGRATOR_TOML, &keys, &runs);
@@ -599,7 +523,7 @@ fn missing_summary_column_is_reported() {
 
 #[test]
 fn malformed_time_and_missing_folder_are_reported() {
-    let dir = scratch("malformed");
+    let dir = scratch_dir("analysis", "malformed");
     let runs = eos_integrator_runs();
     let keys = ["method.eos.tait.gamma", "method.integrator"];
     write_experiment(&dir, EOS_INTEGRATOR_TOML, &keys, &runs);

@@ -2,6 +2,7 @@
 
 mod analysis;
 mod bench;
+mod charts_common;
 mod conservation;
 mod definitions;
 mod determinism;

@@ -8,16 +8,15 @@
 //! validation.md. Python 3.11 with numpy and matplotlib is required: a missing one
 //! fails the test with the install command, it never skips.
 
+use crate::charts_common::{assert_chart, group_text, require_python, scratch_dir, without_defs};
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 const VALIDATION_HEADER: &str = "case,method,resolution,n_particles,bottom_pressure_error,\
 pressure_rms_error,density_error,front_rms_error,koshizuka_front_rms_error,\
 residual_height_rms_error,bubble_error,spike_error,growth_rate_error,mass_error,\
 energy_drift_error,primary_error,wall_time_s,particle_steps_per_s,run_id,status,spacing,quick";
-
-const INSTALL_HINT: &str = "pip install -r analysis/requirements.txt";
 
 /// Resolutions of every method with a resolution study.
 const RESOLUTIONS: [u32; 3] = [20, 40, 80];
@@ -144,14 +143,6 @@ fn comparison_csv(runs: &[FakeRun]) -> String {
     lines.join("\n") + "\n"
 }
 
-/// A fresh scratch folder, unique per process and test.
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sphlab-validation-{}-{name}", std::process::id()));
-    let _ = fs::remove_dir_all(&dir);
-    fs::create_dir_all(&dir).expect("create scratch folder");
-    dir
-}
-
 /// Write validation.csv and dam_break/comparison.csv of `runs` into `dir`.
 fn write_folder(dir: &Path, runs: &[FakeRun]) {
     let rows: Vec<String> = runs.iter().map(FakeRun::csv_row).collect();
@@ -164,24 +155,6 @@ fn write_folder(dir: &Path, runs: &[FakeRun]) {
     fs::write(dir.join("validation.csv"), validation).unwrap();
     fs::create_dir_all(dir.join("dam_break")).unwrap();
     fs::write(dir.join("dam_break/comparison.csv"), comparison_csv(runs)).unwrap();
-}
-
-/// Fail (never skip) with the install command when python3, numpy or matplotlib lack.
-fn require_python() {
-    let probe = Command::new("python3")
-        .args(["-c", "import numpy, matplotlib, tomllib"])
-        .output();
-    match probe {
-        Ok(out) if out.status.success() => {}
-        Ok(out) => panic!(
-            "python3 cannot import numpy/matplotlib/tomllib ({}); run `{INSTALL_HINT}` \
-             (Python >= 3.11)",
-            String::from_utf8_lossy(&out.stderr).trim()
-        ),
-        Err(err) => {
-            panic!("cannot run python3 ({err}); install Python >= 3.11 and run `{INSTALL_HINT}`")
-        }
-    }
 }
 
 /// Run validation.py on `dir` with extra arguments.
@@ -206,55 +179,6 @@ fn validation_ok(dir: &Path, extra: &[&str]) {
         String::from_utf8_lossy(&out.stdout),
         String::from_utf8_lossy(&out.stderr)
     );
-}
-
-/// Assert that `<stem>.svg` and `<stem>.png` exist and look like SVG and PNG files.
-fn assert_chart(analysis: &Path, stem: &str) {
-    let svg = fs::read_to_string(analysis.join(format!("{stem}.svg")))
-        .unwrap_or_else(|e| panic!("{stem}.svg missing: {e}"));
-    assert!(svg.contains("<svg"), "{stem}.svg is not an SVG");
-    let png = fs::read(analysis.join(format!("{stem}.png")))
-        .unwrap_or_else(|e| panic!("{stem}.png missing: {e}"));
-    assert!(png.starts_with(b"\x89PNG"), "{stem}.png is not a PNG");
-}
-
-/// The text from an opening `<g ` tag at the start of `s` to its matching `</g>`.
-fn group_text(s: &str) -> &str {
-    let mut depth = 0usize;
-    let mut i = 0;
-    loop {
-        let open = s[i..].find("<g ").map(|p| p + i);
-        let close = s[i..]
-            .find("</g>")
-            .map(|p| p + i)
-            .expect("unclosed <g> in SVG");
-        match open {
-            Some(o) if o < close => {
-                depth += 1;
-                i = o + 3;
-            }
-            _ => {
-                depth -= 1;
-                i = close + 4;
-                if depth == 0 {
-                    return &s[..i];
-                }
-            }
-        }
-    }
-}
-
-/// `text` without its `<defs>...</defs>` blocks (marker shapes, not data points).
-fn without_defs(text: &str) -> String {
-    let mut out = String::new();
-    let mut rest = text;
-    while let Some(start) = rest.find("<defs>") {
-        out.push_str(&rest[..start]);
-        let end = rest[start..].find("</defs>").expect("unclosed <defs>") + start;
-        rest = &rest[end + "</defs>".len()..];
-    }
-    out.push_str(rest);
-    out
 }
 
 /// One `series:` group of an SVG.
@@ -353,7 +277,7 @@ const CHARTS: [&str; 6] = [
 
 #[test]
 fn validation_folder_gives_charts_convergence_orders_and_tables() {
-    let dir = scratch("charts");
+    let dir = scratch_dir("validation", "charts");
     let runs = fake_runs();
     write_folder(&dir, &runs);
     validation_ok(&dir, &[]);
@@ -516,7 +440,7 @@ fn assert_input_error(dir: &Path, words: &[&str]) {
 
 #[test]
 fn missing_column_bad_number_and_missing_file_are_reported() {
-    let dir = scratch("errors");
+    let dir = scratch_dir("validation", "errors");
     let runs = fake_runs();
     write_folder(&dir, &runs);
     let path = dir.join("validation.csv");
