@@ -8,7 +8,9 @@
 //! report.md. Python 3.11 with numpy and matplotlib is required: a missing one fails
 //! the test with the install command, it never skips.
 
-use crate::charts_common::{assert_chart, group_text, require_python, scratch_dir, without_defs};
+use crate::charts_common::{
+    assert_chart, assert_script_error, group_text, require_python, scratch_dir, without_defs,
+};
 use std::fs;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -490,19 +492,7 @@ fn particle_count_sweep_gives_status_and_cost_panels_deterministically() {
 
 /// Run analyse.py expecting exit code 2 and an error naming every one of `words`.
 fn assert_input_error(dir: &Path, words: &[&str]) {
-    let out = analyse(dir, &[]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "exit code; stderr:\n{stderr}");
-    for word in words {
-        assert!(
-            stderr.contains(word),
-            "error should name '{word}':\n{stderr}"
-        );
-    }
-    assert!(
-        !stderr.contains("Traceback"),
-        "no traceback expected:\n{stderr}"
-    );
+    assert_script_error(&analyse(dir, &[]), words);
 }
 
 #[test]

@@ -4,7 +4,7 @@
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Output};
 
 /// The command that installs the scripts' dependencies.
 pub const INSTALL_HINT: &str = "pip install -r analysis/requirements.txt";
@@ -82,4 +82,21 @@ pub fn without_defs(text: &str) -> String {
     }
     out.push_str(rest);
     out
+}
+
+/// Asserts that a script run ended with exit code 2 and an error naming every one of
+/// `words`, without a Python traceback.
+pub fn assert_script_error(out: &Output, words: &[&str]) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "exit code; stderr:\n{stderr}");
+    for word in words {
+        assert!(
+            stderr.contains(word),
+            "error should name '{word}':\n{stderr}"
+        );
+    }
+    assert!(
+        !stderr.contains("Traceback"),
+        "no traceback expected:\n{stderr}"
+    );
 }
