@@ -56,6 +56,7 @@ CASE_NAMES = {
     "dam_break": "Dam break",
     "rayleigh_taylor": "Rayleigh-Taylor instability",
     "conservation": "Conservation",
+    "van_keken": "Stokes Rayleigh-Taylor (van Keken et al. 1997)",
 }
 
 
@@ -96,6 +97,12 @@ SERIES_INFO = {
         RT_X,
         "bubble front y / height (dimensionless)",
         "He et al. (1999)",
+    ),
+    "vrms_van_keken": SeriesInfo(
+        "Stokes Rayleigh-Taylor: v_rms, first peak of van Keken et al. (1997) case 1a",
+        "t (dimensionless, velocity scale Δρ g H² / η = 1)",
+        "v_rms (dimensionless)",
+        "van Keken et al. (1997), HS 81x81: first peak",
     ),
     "spike_he1999": SeriesInfo(
         "Rayleigh-Taylor: spike front, He et al. (1999)",

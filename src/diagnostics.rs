@@ -30,6 +30,13 @@
 //!   lowest `2 dx` against `ρ0 g (H - ȳ)` at their mean height ȳ; `density_rms_error`: RMS
 //!   of `(ρ - ρ_h(y)) / ρ0` with `ρ_h` the equation of state's density at the hydrostatic
 //!   pressure `ρ0 g (H - y)`.
+//! - `vrms`: root-mean-square speed over the fluid area, `sqrt(Σ V |v|^2 / Σ V)` with
+//!   `V = m/ρ` (van Keken et al. 1997).
+//! - creeping flow only (`integrator = "stokes"`): `solver_iterations` (Uzawa iterations,
+//!   one Cholesky solve each), `solver_seconds` (assembly, factorisation and solves of the
+//!   step), `divergence_error` (`rms(∇·v) h / |v|_max` after the last iteration),
+//!   `solver_unknowns`, `solver_nonzeros` (lower triangle of the matrix), `symbolic_reused`
+//!   (1 when the step reused the symbolic factorisation).
 
 use crate::scene::Probe;
 use crate::sim::step::Simulation;
@@ -83,6 +90,10 @@ pub struct Diagnostics {
     pub leaked_fraction: f64,
     /// RMS hydrostatic density error.
     pub density_rms_error: Option<f64>,
+    /// Root-mean-square speed over the fluid area (m/s).
+    pub vrms: f64,
+    /// Statistics of the creeping-flow solve of the step.
+    pub solver: Option<crate::sim::stokes::SolveStats>,
 }
 
 impl Diagnostics {
@@ -112,6 +123,16 @@ impl Diagnostics {
             "internal_energy" => self.internal_energy,
             "leaked_fraction" => self.leaked_fraction,
             "density_rms_error" => return self.density_rms_error,
+            "vrms" => self.vrms,
+            "solver_iterations" => self.solver?.iterations as f64,
+            "solver_seconds" => {
+                let s = self.solver?;
+                s.assemble_s + s.factor_s + s.solve_s
+            }
+            "divergence_error" => self.solver?.divergence,
+            "solver_unknowns" => self.solver?.unknowns as f64,
+            "solver_nonzeros" => self.solver?.nonzeros as f64,
+            "symbolic_reused" => f64::from(u8::from(self.solver?.symbolic_reused)),
             _ => return None,
         })
     }
@@ -133,6 +154,7 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
     let mut rho_sum = 0.0;
     let mut err_sum = 0.0;
     let mut v2max = 0.0f64;
+    let (mut vol, mut vol_v2) = (0.0, 0.0);
     for i in 0..p.len() {
         if !p.kind[i].is_fluid() {
             continue;
@@ -151,7 +173,14 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
         d.momentum_x += m * v[0];
         d.momentum_y += m * v[1];
         v2max = v2max.max(v.norm2());
+        let vi = m / p.rho[i];
+        vol += vi;
+        vol_v2 += vi * v.norm2();
     }
+    if vol > 0.0 {
+        d.vrms = (vol_v2 / vol).sqrt();
+    }
+    d.solver = sim.stokes.as_ref().map(|s| s.stats);
     if n > 0 {
         d.mean_density = rho_sum / n as f64;
         d.mean_density_error = err_sum / n as f64;

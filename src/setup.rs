@@ -62,6 +62,7 @@ pub fn build(
         spacing,
         rest_density,
         probe,
+        mirrors,
     } = scene.build(&ctx);
     let lj = match method.boundary {
         Boundary::Liu2003 {
@@ -93,6 +94,7 @@ pub fn build(
         viscosity,
         eos,
         lj,
+        mirrors,
     };
     let n_fluid = particles.n_fluid();
     let sim = Simulation::new(

@@ -203,6 +203,20 @@ impl RunConfig {
             .unwrap_or(self.method.h_factor * self.scene.spacing());
         self.scene
             .check_support(self.method.kernel.support_factor() * h)?;
+        let stokes = self.method.integrator == crate::sim::method::Integrator::Stokes;
+        if matches!(self.scene, crate::scene::Scene::VanKeken { .. }) && !stokes {
+            return Err(
+                "scene.kind = \"van_keken\" has free-slip sides, which only \
+                 method.integrator = \"stokes\" models"
+                    .into(),
+            );
+        }
+        if stokes && !(self.physics.viscosity > 0.0) {
+            return Err(format!(
+                "physics.viscosity must be > 0 with method.integrator = \"stokes\", got {}",
+                self.physics.viscosity
+            ));
+        }
         let r = &self.run;
         if let Some(t) = r.end_time {
             if !(t > 0.0) {

@@ -103,6 +103,9 @@ pub struct Outcome {
 
 /// A short method label for grouping runs: `pressure/density/integrator` tags.
 pub fn method_label(m: &Method) -> String {
+    if m.integrator == crate::sim::method::Integrator::Stokes {
+        return "stokes".into();
+    }
     format!(
         "{}/{}/{}",
         tag_of(&m.pressure),

@@ -7,7 +7,7 @@ use std::io::BufWriter;
 use std::path::Path;
 
 /// Diagnostics columns, in order: the contract of `diagnostics.csv`.
-pub const DIAGNOSTICS_COLUMNS: [&str; 24] = [
+pub const DIAGNOSTICS_COLUMNS: [&str; 31] = [
     "step",
     "time",
     "dt",
@@ -32,6 +32,13 @@ pub const DIAGNOSTICS_COLUMNS: [&str; 24] = [
     "internal_energy",
     "leaked_fraction",
     "density_rms_error",
+    "vrms",
+    "solver_iterations",
+    "solver_seconds",
+    "divergence_error",
+    "solver_unknowns",
+    "solver_nonzeros",
+    "symbolic_reused",
 ];
 
 /// Writes `diagnostics.csv`.

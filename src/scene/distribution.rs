@@ -94,3 +94,29 @@ pub fn fill_rect(
     }
     out
 }
+
+/// A lattice of `n[0] x n[1]` points at `((i + 1/2) s[0], (j + 1/2) s[1])`, jittered like
+/// [`fill_rect`]'s (by `amplitude` times the smaller spacing), filling `[0, n s]` exactly.
+pub fn fill_lattice(
+    dist: &Distribution,
+    n: [usize; 2],
+    s: [f64; 2],
+    rng: &mut Pcg64,
+) -> Vec<Vector<2>> {
+    let amp = match dist {
+        Distribution::Jittered { amplitude } => *amplitude * s[0].min(s[1]),
+        _ => 0.0,
+    };
+    let mut out = Vec::with_capacity(n[0] * n[1]);
+    for j in 0..n[1] {
+        for i in 0..n[0] {
+            let mut x = Vector([(i as f64 + 0.5) * s[0], (j as f64 + 0.5) * s[1]]);
+            if amp > 0.0 {
+                x[0] += rng.random_range(-amp..=amp);
+                x[1] += rng.random_range(-amp..=amp);
+            }
+            out.push(x);
+        }
+    }
+    out
+}

@@ -9,6 +9,7 @@ use crate::sim::domain::Domain;
 use crate::sim::eos::EquationOfState;
 use crate::sim::particles::{Kind, Particles};
 use crate::sim::stability::Walls;
+use crate::sim::stokes::Mirror;
 use crate::sim::vector::Vector;
 pub use distribution::Distribution;
 use serde::{Deserialize, Serialize};
@@ -170,6 +171,57 @@ pub enum Scene {
         #[serde(default = "three")]
         density_ratio: f64,
     },
+    /// Stokes-regime Rayleigh-Taylor box of van Keken et al. (1997): a buoyant layer (fluid
+    /// 0) below the interface `y = interface + amplitude cos(modes π x / width)` under a
+    /// dense one (fluid 1), no-slip walls at the bottom and (with `lid`) the top, free-slip
+    /// mirror planes at both sides. Defaults are case 1a. With `lid = false` the top is a
+    /// free surface. The lattice is stretched (by less than half a spacing over the box) so
+    /// that whole numbers of rows and columns fill the width and height: a particle and its
+    /// mirror image are then exactly one spacing apart. Only `integrator = "stokes"` models
+    /// free-slip sides.
+    VanKeken {
+        /// Fluid particles; default 5000.
+        n_particles: Option<usize>,
+        /// Particle spacing (m); overrides `n_particles`.
+        spacing: Option<f64>,
+        /// Initial distribution; default lattice.
+        #[serde(default, deserialize_with = "crate::sim::method::tag_or_table")]
+        distribution: Distribution,
+        /// Box width, half the perturbation's wavelength (m); default 0.9142.
+        #[serde(default = "vk_width")]
+        width: f64,
+        /// Height of the fluid (m); default 1.
+        #[serde(default = "one")]
+        height: f64,
+        /// Mean interface height (m); default 0.2.
+        #[serde(default = "light")]
+        interface: f64,
+        /// Perturbation amplitude (m); default 0.02.
+        #[serde(default = "vk_amplitude")]
+        amplitude: f64,
+        /// Half-wavelengths of the perturbation across the width; default 1.
+        #[serde(default = "one_u32")]
+        modes: u32,
+        /// Dense over buoyant density ratio; default 1.01 (1010 over 1000 kg/m^3).
+        #[serde(default = "vk_ratio")]
+        density_ratio: f64,
+        /// A no-slip lid at `height`; default true.
+        #[serde(default = "yes")]
+        lid: bool,
+    },
+}
+
+fn vk_width() -> f64 {
+    0.9142
+}
+fn vk_amplitude() -> f64 {
+    0.02
+}
+fn vk_ratio() -> f64 {
+    1.01
+}
+fn one_u32() -> u32 {
+    1
 }
 
 fn one() -> f64 {
@@ -274,6 +326,8 @@ pub struct Built {
     pub rest_density: Vec<f64>,
     /// Scene-specific diagnostics.
     pub probe: Probe,
+    /// Free-slip mirror planes.
+    pub mirrors: Vec<Mirror>,
 }
 
 /// A region of fluid: rectangle, particle type as a function of position, filter.
@@ -322,6 +376,12 @@ impl Scene {
                 spacing,
                 distribution,
                 ..
+            }
+            | Scene::VanKeken {
+                n_particles,
+                spacing,
+                distribution,
+                ..
             } => (*n_particles, *spacing, distribution),
         }
     }
@@ -334,6 +394,7 @@ impl Scene {
             Scene::Layered { .. } => 2300,
             Scene::Hydrostatic { .. } => 1800,
             Scene::RayleighTaylor { .. } => 4000,
+            Scene::VanKeken { .. } => 5000,
         }
     }
 
@@ -360,7 +421,9 @@ impl Scene {
                 ..
             } => width * (light_thickness + heavy_thickness),
             Scene::Hydrostatic { width, depth, .. } => width * depth,
-            Scene::RayleighTaylor { width, height, .. } => width * height,
+            Scene::RayleighTaylor { width, height, .. } | Scene::VanKeken { width, height, .. } => {
+                width * height
+            }
         }
     }
 
@@ -377,7 +440,7 @@ impl Scene {
                 ..
             } => light_thickness + heavy_thickness,
             Scene::Hydrostatic { depth, .. } => depth,
-            Scene::RayleighTaylor { height, .. } => height,
+            Scene::RayleighTaylor { height, .. } | Scene::VanKeken { height, .. } => height,
         }
     }
 
@@ -390,6 +453,7 @@ impl Scene {
             Scene::Layered { .. } => "layered",
             Scene::Hydrostatic { .. } => "hydrostatic",
             Scene::RayleighTaylor { .. } => "rayleigh_taylor",
+            Scene::VanKeken { .. } => "van_keken",
         }
     }
 
@@ -399,7 +463,8 @@ impl Scene {
             Scene::Box { width, .. }
             | Scene::Layered { width, .. }
             | Scene::Hydrostatic { width, .. }
-            | Scene::RayleighTaylor { width, .. } => width,
+            | Scene::RayleighTaylor { width, .. }
+            | Scene::VanKeken { width, .. } => width,
             Scene::DamBreak { column_width, .. } | Scene::SlopedBed { column_width, .. } => {
                 column_width
             }
@@ -505,6 +570,20 @@ impl Scene {
                 ("interface", interface),
                 ("density_ratio", density_ratio),
             ],
+            Scene::VanKeken {
+                width,
+                height,
+                interface,
+                density_ratio,
+                modes,
+                ..
+            } => vec![
+                ("width", width),
+                ("height", height),
+                ("interface", interface),
+                ("density_ratio", density_ratio),
+                ("modes", modes as f64),
+            ],
         };
         for (key, v) in positive {
             if !(v > 0.0) {
@@ -550,6 +629,9 @@ impl Scene {
             }
             Scene::Hydrostatic { height, depth, .. } => fits(depth, height, "depth", "height")?,
             Scene::RayleighTaylor {
+                height, interface, ..
+            }
+            | Scene::VanKeken {
                 height, interface, ..
             } => fits(interface, height, "interface", "height")?,
             Scene::Layered { .. } => {}
@@ -757,6 +839,87 @@ impl Scene {
                     false,
                 )
             }
+            Scene::VanKeken {
+                width,
+                height,
+                interface,
+                amplitude,
+                modes,
+                density_ratio,
+                lid,
+                ..
+            } => {
+                let k = modes as f64 * PI / width;
+                let y_int = move |x: f64| interface + amplitude * (k * x).cos();
+                let rest = vec![rho0, rho0 * density_ratio];
+                let (nx, ny) = (
+                    ((width / dx).round() as usize).max(1),
+                    ((height / dx).round() as usize).max(1),
+                );
+                let (sx, sy) = (width / nx as f64, height / ny as f64);
+                let mut rng = distribution::named_rng(ctx.seed, "scene.positions");
+                let pts = match dist {
+                    Distribution::Random {} => distribution::fill_rect(
+                        dist,
+                        v(0.0, 0.0),
+                        v(width, height),
+                        dx,
+                        n_random,
+                        &mut rng,
+                        &all,
+                    ),
+                    _ => distribution::fill_lattice(dist, [nx, ny], [sx, sy], &mut rng),
+                };
+                let cell = width * height / pts.len().max(1) as f64;
+                let mut particles = Particles::default();
+                for x in pts {
+                    let kind = u8::from(x[1] > y_int(x[0]));
+                    let r = rest[kind as usize];
+                    particles.push(x, r * cell, r, Kind::fluid(kind));
+                }
+                let layers = ctx.walls.layers.max(1);
+                for l in 0..layers {
+                    let below = -(l as f64 + 0.5) * sy;
+                    let above = height + (l as f64 + 0.5) * sy;
+                    for i in 0..nx {
+                        let x = (i as f64 + 0.5) * sx;
+                        particles.push(v(x, below), rest[0] * sx * sy, rest[0], Kind::BOUNDARY);
+                        if lid {
+                            particles.push(v(x, above), rest[1] * sx * sy, rest[1], Kind::BOUNDARY);
+                        }
+                    }
+                }
+                let thick = (layers as f64 + 1.0) * sy;
+                let top = if lid { height + thick } else { 2.0 * height };
+                let domain = Domain {
+                    lo: v(0.0, -thick),
+                    hi: v(width, top),
+                    periodic: [false, false],
+                };
+                // The leak check: through the floor or lid; the sides are mirror planes.
+                let container = Walls {
+                    polygon: vec![
+                        v(-width, 0.0),
+                        v(2.0 * width, 0.0),
+                        v(2.0 * width, if lid { height } else { top }),
+                        v(-width, if lid { height } else { top }),
+                    ],
+                };
+                Built {
+                    particles,
+                    domain,
+                    walls: container,
+                    spacing: sx.min(sy),
+                    rest_density: rest,
+                    probe: Probe::Interface {
+                        y0: interface,
+                        bin: (2.0 * dx).max(width / 200.0),
+                        width,
+                        top: height,
+                    },
+                    mirrors: vec![Mirror { axis: 0, at: 0.0 }, Mirror { axis: 0, at: width }],
+                }
+            }
             Scene::RayleighTaylor {
                 width,
                 height,
@@ -905,6 +1068,7 @@ impl Scene {
             spacing: dx,
             rest_density: rest,
             probe,
+            mirrors: Vec::new(),
         }
     }
 }

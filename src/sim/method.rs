@@ -4,6 +4,7 @@
 //! Each field documents its default; the defaults are the cheapest sound choice.
 
 use super::kernel::KernelKind;
+use super::stokes::Stokes;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -302,6 +303,15 @@ pub enum Integrator {
     /// `x½ = x + v dt/2`, `v½ = v + a_prev dt/2`, `ρ½ = ρ + ρ̇_prev dt/2`; evaluate `a`, `ρ̇`
     /// at the midpoint; `v' = v + a dt`, `ρ' = ρ + ρ̇ dt`, `x' = x½ + v' dt/2`.
     Symplectic,
+    /// Creeping flow (Stokes): no inertia; each step solves the Stokes equations for the
+    /// velocity at the current positions with implicit viscosity and an augmented-Lagrangian
+    /// pressure ([`crate::sim::stokes`], parameters in `[method.stokes]`), then moves the
+    /// particles with it (forward Euler, `x' = x + v dt`). `density`, `eos`, `pressure`,
+    /// `viscosity`, `boundary` and `density_diffusion` are not used: the viscosity of each
+    /// fluid is `physics.viscosity` (and `viscosity_ratio` for the second) times
+    /// `physics.rest_density`, walls are no-slip. The CFL step is `C h / |v|_max`, bounded by
+    /// `max_dt` (required).
+    Stokes,
 }
 
 /// Time-step policy.
@@ -397,6 +407,10 @@ pub struct Method {
     /// Clavet (2005) relaxation parameters, for `integrator = "clavet2005"`; default none.
     #[serde(default)]
     pub relaxation: Option<Relaxation>,
+    /// Creeping-flow solver parameters, for `integrator = "stokes"`; default
+    /// [`Stokes::default`].
+    #[serde(default)]
+    pub stokes: Option<Stokes>,
 }
 
 fn default_kernel() -> KernelKind {
@@ -427,6 +441,7 @@ impl Default for Method {
             integrator: default_integrator(),
             time_step: TimeStep::default(),
             relaxation: None,
+            stokes: None,
         }
     }
 }
@@ -504,6 +519,21 @@ impl Method {
             }
             _ => {}
         }
+        match (self.integrator, &self.stokes) {
+            (Integrator::Stokes, s) => {
+                s.unwrap_or_default().validate()?;
+                if let TimeStep::Cfl { max_dt: None, .. } = self.time_step {
+                    return Err("method.integrator = \"stokes\" needs \
+                                method.time_step.cfl.max_dt (the flow starts from rest-like \
+                                speeds, which would allow any step) or a fixed step"
+                        .into());
+                }
+            }
+            (_, Some(_)) => {
+                return Err("method.stokes is only used with method.integrator = \"stokes\"".into())
+            }
+            _ => {}
+        }
         if let TimeStep::Fixed { dt } = self.time_step {
             if !(dt > 0.0) {
                 return Err(format!("method.time_step.fixed.dt must be > 0, got {dt}"));
@@ -521,6 +551,11 @@ impl Method {
             check_positive("method.time_step.cfl.max_dt", max_dt)?;
         }
         Ok(())
+    }
+
+    /// The creeping-flow parameters in effect with `integrator = "stokes"`.
+    pub fn stokes_params(&self) -> Stokes {
+        self.stokes.unwrap_or_default()
     }
 
     /// The δ of the density diffusion, when it is on.

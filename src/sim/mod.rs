@@ -10,4 +10,5 @@ pub mod neighbours;
 pub mod particles;
 pub mod stability;
 pub mod step;
+pub mod stokes;
 pub mod vector;

@@ -147,8 +147,28 @@ impl<const D: usize> CellGrid<D> {
         i: usize,
         mut f: F,
     ) {
-        let xi = pos[i];
-        let key = self.keys[i] as usize;
+        self.for_each_around(pos, pos[i], self.keys[i] as usize, &mut f);
+    }
+
+    /// Calls `f(j, x - x_j, |x - x_j|^2)` for every particle `j` within the radius of the point
+    /// `x`, which may lie outside the domain (a mirror image): its cell is the nearest one.
+    pub fn for_each_near_point<F: FnMut(usize, Vector<D>, f64)>(
+        &self,
+        pos: &[Vector<D>],
+        x: Vector<D>,
+        mut f: F,
+    ) {
+        self.for_each_around(pos, x, self.key_of(x) as usize, &mut f);
+    }
+
+    #[inline(always)]
+    fn for_each_around<F: FnMut(usize, Vector<D>, f64)>(
+        &self,
+        pos: &[Vector<D>],
+        xi: Vector<D>,
+        key: usize,
+        mut f: F,
+    ) {
         let c: [usize; D] = std::array::from_fn(|k| (key / self.stride[k]) % self.dims[k]);
         let outer = 3usize.pow(D as u32 - 1);
         'combos: for combo in 0..outer {

@@ -134,6 +134,11 @@ pub enum Reason {
         /// The limit (m/s).
         limit: f64,
     },
+    /// The implicit solve of the creeping-flow integrator failed.
+    SolverFailed {
+        /// What went wrong.
+        what: &'static str,
+    },
     /// The mean density error passed its threshold.
     DensityError {
         /// The error seen.
@@ -145,7 +150,7 @@ pub enum Reason {
 
 impl Reason {
     /// A short machine-friendly tag: `non_finite`, `crossed_wall`, `left_domain`,
-    /// `speed_limit`, `density_error`.
+    /// `speed_limit`, `density_error`, `solver_failed`.
     pub fn tag(&self) -> &'static str {
         match self {
             Reason::NonFinite { .. } => "non_finite",
@@ -153,6 +158,7 @@ impl Reason {
             Reason::LeftDomain { .. } => "left_domain",
             Reason::SpeedLimit { .. } => "speed_limit",
             Reason::DensityError { .. } => "density_error",
+            Reason::SolverFailed { .. } => "solver_failed",
         }
     }
 }
@@ -182,6 +188,7 @@ impl fmt::Display for Reason {
                 f,
                 "speed_limit: a particle reached {speed:.3e} m/s, over the limit {limit:.3e} m/s"
             ),
+            Reason::SolverFailed { what } => write!(f, "solver_failed: {what}"),
             Reason::DensityError { error, limit } => write!(
                 f,
                 "density_error: mean |rho/rho0 - 1| = {error:.3} passed the limit {limit:.3}"

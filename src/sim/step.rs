@@ -9,7 +9,8 @@ use super::kernel::{Kernel, Linear};
 use super::method::{Boundary, Density, Integrator, Method, Pressure, TimeStep, Viscosity};
 use super::neighbours::CellGrid;
 use super::particles::Particles;
-use super::stability::{Failure, Limits, Monitor, Walls};
+use super::stability::{Failure, Limits, Monitor, Reason, Walls};
+use super::stokes::{self, Mirror};
 use super::vector::Vector;
 use rayon::prelude::*;
 
@@ -35,6 +36,8 @@ pub struct Params<const D: usize> {
     pub eos: EquationOfState,
     /// The resolved Lennard-Jones wall force, with `liu2003` walls.
     pub lj: Option<boundary::LennardJones>,
+    /// Free-slip mirror planes of the scene (used by the creeping-flow integrator).
+    pub mirrors: Vec<Mirror>,
 }
 
 /// A running simulation: state, method, and all work buffers.
@@ -64,6 +67,10 @@ pub struct Simulation<const D: usize> {
     neighbours: Vec<u32>,
     evaluated: bool,
     has_walls: bool,
+    /// The creeping-flow solver, with `integrator = "stokes"`.
+    pub stokes: Option<stokes::Solver<D>>,
+    container: Walls<D>,
+    solver_error: Option<stokes::SolveError>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -78,13 +85,19 @@ impl<const D: usize> Simulation<D> {
         monitor_limits: Limits,
     ) -> Self {
         let support = method.kernel.support_factor() * params.h;
-        let radius = params
-            .lj
-            .map(|lj| lj.range().max(support))
-            .unwrap_or(support);
+        let stokes = (method.integrator == Integrator::Stokes)
+            .then(|| stokes::Solver::new(method.stokes_params()));
+        let radius = match stokes {
+            Some(_) => stokes::Solver::<D>::search_radius(&method.stokes_params(), support),
+            None => params
+                .lj
+                .map(|lj| lj.range().max(support))
+                .unwrap_or(support),
+        };
         let grid = CellGrid::new(&domain, radius);
         let n = particles.len();
         let has_walls = particles.kind.iter().any(|k| !k.is_fluid());
+        let container = walls.clone();
         let monitor = Monitor::new(walls, domain, monitor_limits, &params);
         let mut sim = Simulation {
             particles,
@@ -103,12 +116,18 @@ impl<const D: usize> Simulation<D> {
             neighbours: vec![0; n],
             evaluated: false,
             has_walls,
+            stokes,
+            container,
+            solver_error: None,
         };
-        // Densities, pressures and rates of the initial state, so step 0 is measured like
-        // every other (the relaxation computes its own at its first step).
-        if sim.method.integrator != Integrator::Clavet2005 {
-            let (kind, h) = (sim.method.kernel, sim.params.h);
-            crate::with_kernel!(kind, D, h, |k| sim.evaluate(k));
+        // Densities, pressures and rates (or the creeping-flow velocity) of the initial state,
+        // so step 0 is measured like every other (the relaxation computes its own at its first
+        // step).
+        let (kind, h) = (sim.method.kernel, sim.params.h);
+        match sim.method.integrator {
+            Integrator::Clavet2005 => {}
+            Integrator::Stokes => crate::with_kernel!(kind, D, h, |k| sim.solve_stokes(k, true)),
+            _ => crate::with_kernel!(kind, D, h, |k| sim.evaluate(k)),
         }
         sim
     }
@@ -140,7 +159,69 @@ impl<const D: usize> Simulation<D> {
         let h = self.params.h;
         crate::with_kernel!(kind, D, h, |k| self.advance_with(k));
         self.step += 1;
+        if let Some(e) = self.solver_error.take() {
+            let what = match e {
+                stokes::SolveError::NotPositiveDefinite => {
+                    "the Stokes matrix is not positive definite"
+                }
+            };
+            return Err(Failure {
+                reason: Reason::SolverFailed { what },
+                step: self.step,
+                time: self.time,
+            });
+        }
         self.monitor.check(&self.particles, self.step, self.time)
+    }
+
+    /// Solves the creeping-flow velocity at the current positions; a failure is kept for
+    /// [`Simulation::advance`] to report.
+    fn solve_stokes<K: Kernel<D>>(&mut self, k: K, first: bool) {
+        let Some(solver) = self.stokes.as_mut() else {
+            return;
+        };
+        let mu: Vec<f64> = self
+            .params
+            .viscosity
+            .iter()
+            .map(|nu| nu * self.params.rest_density[0])
+            .collect();
+        let ctx = stokes::Context {
+            gravity: self.params.gravity,
+            rest_density: &self.params.rest_density,
+            viscosity: &mu,
+            spacing: self.params.spacing,
+            h: self.params.h,
+            mirrors: &self.params.mirrors,
+            walls: &self.container,
+        };
+        if let Err(e) = solver.solve(k, &mut self.particles, &mut self.grid, &ctx, first) {
+            self.solver_error = Some(e);
+        }
+        self.evaluated = true;
+    }
+
+    /// One creeping-flow step: move with the velocity solved at the current positions
+    /// (reflected back across a free-slip plane if a particle crossed it), then solve at the
+    /// new positions.
+    fn stokes_step<K: Kernel<D>>(&mut self, k: K) {
+        let dt = self.time_step();
+        let domain = self.domain;
+        let p = &mut self.particles;
+        for i in 0..p.len() {
+            if p.kind[i].is_fluid() {
+                let mut x = p.pos[i] + p.vel[i] * dt;
+                for m in &self.params.mirrors {
+                    let past = (x[m.axis] - m.at) * (p.pos[i][m.axis] - m.at) < 0.0;
+                    if past {
+                        x[m.axis] = 2.0 * m.at - x[m.axis];
+                    }
+                }
+                p.pos[i] = domain.wrap(x);
+            }
+        }
+        self.finish(dt);
+        self.solve_stokes(k, false);
     }
 
     fn advance_with<K: Kernel<D>>(&mut self, k: K) {
@@ -199,6 +280,7 @@ impl<const D: usize> Simulation<D> {
                 self.finish(dt);
             }
             Integrator::Clavet2005 => self.relax(),
+            Integrator::Stokes => self.stokes_step(k),
             Integrator::Leapfrog => {
                 if !self.evaluated {
                     self.evaluate(k);
@@ -395,6 +477,21 @@ impl<const D: usize> Simulation<D> {
     fn time_step(&self) -> f64 {
         match self.method.time_step {
             TimeStep::Fixed { dt } => dt,
+            TimeStep::Cfl {
+                courant, max_dt, ..
+            } if self.method.integrator == Integrator::Stokes => {
+                let p = &self.particles;
+                let v2 = (0..p.len())
+                    .filter(|&i| p.kind[i].is_fluid())
+                    .map(|i| p.vel[i].norm2())
+                    .fold(0.0f64, f64::max);
+                let m = max_dt.unwrap_or(f64::INFINITY);
+                if v2 > 0.0 {
+                    (courant * self.params.h / v2.sqrt()).min(m)
+                } else {
+                    m
+                }
+            }
             TimeStep::Cfl {
                 courant,
                 viscous,

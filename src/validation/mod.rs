@@ -30,6 +30,15 @@
 //!   kinetic + potential + internal (compression) energy; `mass_error`, the largest fraction
 //!   of fluid outside the tank (particle masses are constant, so mass is lost only through or
 //!   over the walls). Primary: energy drift.
+//! - `van_keken` (van Keken et al. 1997, Stokes-regime Rayleigh-Taylor, case 1a and the
+//!   viscosity contrasts 1b, 1c): `vrms_peak` and `t_peak`, the first maximum of the `vrms`
+//!   diagnostic (the largest value before `vrms` first falls below 90 % of its running
+//!   maximum, refined by a parabola through the three points around it), and `growth_rate`,
+//!   the least-squares slope of `ln vrms` over `t <= t_peak / 4` (the linear phase, where
+//!   `vrms ∝ e^(σt)`). Errors against the benchmark's 0.0030916 at t = 208.99 (its finest
+//!   code, HS 81x81) and the theoretical growth rate 0.01094019, for the isoviscous case
+//!   (`viscosity_ratio = 1`) only: the reference data hold no numbers for 1b and 1c, whose
+//!   rows carry the measured values. Primary: the largest of the three errors.
 
 pub mod reference;
 
@@ -53,15 +62,18 @@ pub enum Case {
     RayleighTaylor,
     /// Mass and energy in a closed tank.
     Conservation,
+    /// Stokes-regime Rayleigh-Taylor against van Keken et al. (1997).
+    VanKeken,
 }
 
 impl Case {
     /// Every case.
-    pub const ALL: [Case; 4] = [
+    pub const ALL: [Case; 5] = [
         Case::Hydrostatic,
         Case::DamBreak,
         Case::RayleighTaylor,
         Case::Conservation,
+        Case::VanKeken,
     ];
 
     /// The case name (`validation.csv`'s `case` column, `--case`).
@@ -71,6 +83,7 @@ impl Case {
             Case::DamBreak => "dam_break",
             Case::RayleighTaylor => "rayleigh_taylor",
             Case::Conservation => "conservation",
+            Case::VanKeken => "van_keken",
         }
     }
 
@@ -81,6 +94,7 @@ impl Case {
             Case::DamBreak => &["front_rms_error"],
             Case::RayleighTaylor => &["bubble_error", "spike_error"],
             Case::Conservation => &["energy_drift_error"],
+            Case::VanKeken => &["vrms_peak_error", "t_peak_error", "growth_rate_error"],
         }
     }
 
@@ -90,6 +104,7 @@ impl Case {
             Case::Hydrostatic => "hydrostatic",
             Case::DamBreak | Case::Conservation => "dam_break",
             Case::RayleighTaylor => "rayleigh_taylor",
+            Case::VanKeken => "van_keken",
         }
     }
 }
@@ -98,7 +113,8 @@ impl Case {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Section {
-    /// The case: `hydrostatic`, `dam_break`, `rayleigh_taylor` or `conservation`.
+    /// The case: `hydrostatic`, `dam_break`, `rayleigh_taylor`, `conservation` or
+    /// `van_keken`.
     pub case: Case,
     /// What `--quick` runs instead of the full sweep.
     pub quick: Quick,
@@ -115,7 +131,7 @@ pub struct Quick {
 }
 
 /// The error columns of `validation.csv`, in order.
-pub const ERROR_COLUMNS: [&str; 11] = [
+pub const ERROR_COLUMNS: [&str; 13] = [
     "bottom_pressure_error",
     "pressure_rms_error",
     "density_error",
@@ -127,7 +143,12 @@ pub const ERROR_COLUMNS: [&str; 11] = [
     "growth_rate_error",
     "mass_error",
     "energy_drift_error",
+    "vrms_peak_error",
+    "t_peak_error",
 ];
+
+/// Measured values of `validation.csv` (van Keken case), after the error columns.
+pub const VALUE_COLUMNS: [&str; 3] = ["vrms_peak", "t_peak", "growth_rate"];
 
 /// One row of `validation.csv`.
 #[derive(Clone, Debug, PartialEq)]
@@ -141,7 +162,9 @@ pub struct Row {
     /// Fluid particles.
     pub n_particles: String,
     /// Values of [`ERROR_COLUMNS`].
-    pub errors: [Option<f64>; 11],
+    pub errors: [Option<f64>; 13],
+    /// Values of [`VALUE_COLUMNS`].
+    pub values: [Option<f64>; 3],
     /// The case's headline metric.
     pub primary_error: Option<f64>,
     /// Wall time (s).
@@ -338,6 +361,7 @@ pub fn columns() -> Vec<String> {
         .map(String::from)
         .to_vec();
     c.extend(ERROR_COLUMNS.iter().map(|s| s.to_string()));
+    c.extend(VALUE_COLUMNS.iter().map(|s| s.to_string()));
     c.extend(
         [
             "primary_error",
@@ -375,6 +399,7 @@ fn write_validation_csv(path: &Path, rows: &[Row]) -> std::io::Result<()> {
             r.n_particles.clone(),
         ];
         c.extend(r.errors.iter().map(|&e| opt(e)));
+        c.extend(r.values.iter().map(|&e| opt(e)));
         c.extend([
             opt(r.primary_error),
             r.wall_time_s.clone(),
@@ -419,7 +444,8 @@ fn evaluate(
         method,
         resolution: length(&cfg.scene) / spacing,
         n_particles: summary_value(outcome, "n_fluid"),
-        errors: [None; 11],
+        errors: [None; 13],
+        values: [None; 3],
         primary_error: None,
         wall_time_s: summary_value(outcome, "wall_time_s"),
         particle_steps_per_s: summary_value(outcome, "particle_steps_per_s"),
@@ -584,6 +610,32 @@ fn evaluate(
                     .reduce(f64::max),
             );
         }
+        (Case::VanKeken, Scene::VanKeken { .. }) => {
+            let vrms: Vec<(f64, f64)> = series.pairs("vrms").collect();
+            let peak = first_peak(&vrms);
+            let growth = peak.and_then(|(t, _)| fit_exponential_growth(&vrms, 0.25 * t));
+            row.values = [peak.map(|p| p.1), peak.map(|p| p.0), growth];
+            let r = reference::VAN_KEKEN_1A;
+            let rel = |x: Option<f64>, r: f64| x.map(|x| (x - r).abs() / r);
+            if cfg.physics.viscosity_ratio == 1.0 {
+                set("vrms_peak_error", rel(peak.map(|p| p.1), r.vrms_peak));
+                set("t_peak_error", rel(peak.map(|p| p.0), r.t_peak));
+                set("growth_rate_error", rel(growth, r.growth_rate));
+            }
+            // The curve, with the benchmark's first peak as the reference point for 1a.
+            let marked: Vec<(f64, f64)> = if cfg.physics.viscosity_ratio == 1.0 {
+                vec![(r.t_peak, r.vrms_peak)]
+            } else {
+                Vec::new()
+            };
+            compare(
+                "vrms_van_keken",
+                &vrms,
+                &marked,
+                (f64::INFINITY, 0.0),
+                &mut points,
+            );
+        }
         _ => {}
     }
     row.primary_error = case
@@ -610,7 +662,64 @@ fn length(scene: &Scene) -> f64 {
         Scene::RayleighTaylor { width, .. }
         | Scene::Box { width, .. }
         | Scene::Layered { width, .. } => *width,
+        Scene::VanKeken { height, .. } => *height,
     }
+}
+
+/// The first maximum `(t, y)` of a noisy curve: the largest value before the curve first
+/// falls below 90 % of its running maximum, refined by the parabola through it and its two
+/// neighbours. `None` when the curve never falls that far (no peak yet).
+pub fn first_peak(curve: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let mut best = 0usize;
+    let mut fell = false;
+    for (k, &(_, y)) in curve.iter().enumerate() {
+        if y > curve[best].1 {
+            best = k;
+        } else if y < 0.9 * curve[best].1 {
+            fell = true;
+            break;
+        }
+    }
+    if !fell {
+        return None;
+    }
+    let (t1, y1) = curve[best];
+    if best == 0 || best + 1 >= curve.len() {
+        return Some((t1, y1));
+    }
+    let ((t0, y0), (t2, y2)) = (curve[best - 1], curve[best + 1]);
+    // Vertex of the parabola through the three points.
+    let d0 = (y1 - y0) / (t1 - t0);
+    let d1 = (y2 - y1) / (t2 - t1);
+    let curvature = (d1 - d0) / (t2 - t0);
+    if !(curvature < 0.0) {
+        return Some((t1, y1));
+    }
+    let tv = 0.5 * (t0 + t1) - d0 / (2.0 * curvature);
+    let tv = tv.clamp(t0, t2);
+    let yv = y1 + d0 * (tv - t1) + curvature * (tv - t0) * (tv - t1);
+    Some((tv, yv.max(y1)))
+}
+
+/// Growth rate σ of `y ∝ e^(σ t)`: the least-squares slope of `ln y` over the points with
+/// `t <= t_max` (at least three, all positive).
+pub fn fit_exponential_growth(curve: &[(f64, f64)], t_max: f64) -> Option<f64> {
+    let pts: Vec<(f64, f64)> = curve
+        .iter()
+        .filter(|p| p.0 <= t_max && p.1 > 0.0)
+        .map(|&(t, y)| (t, y.ln()))
+        .collect();
+    if pts.len() < 3 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let (mt, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
 }
 
 /// [`rms_relative_error`] of `simulated` against `reference`; also appends the simulated

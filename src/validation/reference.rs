@@ -14,6 +14,29 @@ pub const KOSHIZUKA_OKA_FRONT: &str =
 pub const HE_1999: &str =
     include_str!("../../experiments/validation/data/he_1999_rayleigh_taylor.csv");
 
+/// van Keken et al. (1997), case 1a: the first v_rms peak of each code of the benchmark.
+pub const VAN_KEKEN_1997: &str =
+    include_str!("../../experiments/validation/data/van_keken_1997_rayleigh_taylor.csv");
+
+/// The first v_rms peak and the initial growth rate of a Stokes Rayleigh-Taylor case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Peak {
+    /// First maximum of v_rms.
+    pub vrms_peak: f64,
+    /// Its time.
+    pub t_peak: f64,
+    /// Initial growth rate of v_rms.
+    pub growth_rate: f64,
+}
+
+/// Case 1a's targets: the peak of the benchmark's finest code (HS 81x81, the first row of
+/// [`VAN_KEKEN_1997`]) and the theoretical growth rate in that file's header.
+pub const VAN_KEKEN_1A: Peak = Peak {
+    vrms_peak: 0.0030916,
+    t_peak: 208.99,
+    growth_rate: 0.01094019,
+};
+
 /// The `(x, y)` points of columns `x` and `y` of a reference file: `#` lines are comments,
 /// then a header line and numeric rows.
 ///

@@ -59,6 +59,7 @@ fn periodic_box(method: &str, seed: u64) -> Simulation<2> {
         viscosity: vec![1e-6],
         eos: EquationOfState::new(&method.eos, C0),
         lj: None,
+        mirrors: Vec::new(),
     };
     Simulation::new(
         particles,

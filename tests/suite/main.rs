@@ -17,6 +17,7 @@ mod rerun_files;
 mod resume;
 mod runs;
 mod scenes;
+mod stokes;
 mod sweeps;
 mod validation;
 mod validation_charts;

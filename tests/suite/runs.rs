@@ -4,7 +4,7 @@
 use crate::harness::{col, expect_exit, read_csv, scratch, summary, write};
 use std::path::Path;
 
-const DIAGNOSTICS_COLUMNS: [&str; 24] = [
+const DIAGNOSTICS_COLUMNS: [&str; 31] = [
     "step",
     "time",
     "dt",
@@ -29,6 +29,13 @@ const DIAGNOSTICS_COLUMNS: [&str; 24] = [
     "internal_energy",
     "leaked_fraction",
     "density_rms_error",
+    "vrms",
+    "solver_iterations",
+    "solver_seconds",
+    "divergence_error",
+    "solver_unknowns",
+    "solver_nonzeros",
+    "symbolic_reused",
 ];
 
 const SUMMARY_COLUMNS: [&str; 20] = [

@@ -1,0 +1,790 @@
+//! Creeping (Stokes) flow on SPH particles: inertia is dropped, and each step solves
+//!
+//! `∇·(μ (∇v + ∇vᵀ)) - ∇p + (ρ - ρ_ref) g = 0`, `∇·v = 0`
+//!
+//! for the velocity of every fluid particle at its current position, then moves the particles
+//! with it. The time step is limited by advection only (`dt = C h / |v|_max`), not by the
+//! viscous `h^2/ν` or acoustic `h/c` limits of explicit SPH.
+//!
+//! Discretisation (all sums over neighbours `j` of `i`, `V = 1/Σ_j W_ij` the number-density
+//! volume, `F_ij = -(dW/dr)/r ≥ 0`, `e` the unit vector from j to i, `d` the dimension):
+//! - viscous stress (Español & Revenga 2003; Monaghan 2005, "Smoothed particle hydrodynamics",
+//!   Rep. Prog. Phys. 68, eq. 6.6, derived from the second-moment identities
+//!   `Σ_j V_j F_ij r_ij ⊗ r_ij ≈ I`):
+//!   `[∇·(μ(∇v + ∇vᵀ))]_i ≈ Σ_j V_j F_ij μ_ij (I + (d + 2) e eᵀ)(v_j - v_i)`, exact for
+//!   quadratic velocity fields on a full support, with the pair viscosity the harmonic mean
+//!   `μ_ij = 2 μ_i μ_j / (μ_i + μ_j)` so that a stiff and a soft particle couple like two
+//!   resistances in series (Cleary 1998);
+//! - divergence `(∇·v)_i ≈ Σ_j V_j (v_j - v_i)·∇_i W_ij` (Monaghan 1992), and the pressure
+//!   gradient as its negative adjoint in the `V`-weighted product,
+//!   `(∇p)_i ≈ Σ_j V_j (p_i + p_j) ∇_i W_ij`, the symmetric form that conserves momentum;
+//! - incompressibility with the pressure stabilisation of Brezzi & Pitkäranta (1984), which
+//!   collocated (equal-order) velocity and pressure need: `∇·v = ∇·(τ ∇p)`, `τ = α h^2/μ`,
+//!   with the compact Laplacian `(∇·(τ∇p))_i ≈ Σ_j 2 V_j F_ij τ_ij (p_j - p_i)` (Brookshaw
+//!   1985; Cummins & Rudman 1999 use it for the pressure of incompressible SPH).
+//!
+//! Solution: with `K` the viscous operator times `V` (symmetric positive definite once a
+//! no-slip wall holds the fluid), `D` the divergence, `M = diag(V)` and `L_τ` the
+//! stabilisation Laplacian, `K v = M f + Dᵀ M p` and `M D v = M L_τ p`. `K` is factorised
+//! once per step by sparse Cholesky (faer; its symbolic analysis is reused while the
+//! neighbour lists, built with a Verlet skin, stay valid), and the pressure solves the
+//! Schur complement system `(M D K⁻¹ Dᵀ M - M L_τ) p = -M D K⁻¹ M f` by conjugate
+//! gradients preconditioned with `diag(V/μ)`, the pressure mass matrix of Stokes flow
+//! (Elman, Silvester & Wathen 2005): one pair of triangular solves per iteration, the
+//! velocity updated alongside. The pressure of the previous step starts the next.
+//!
+//! Boundaries: wall particles are no-slip with the velocity extrapolation of Morris et al.
+//! (1997), `v_w = -(d_w/d_i) v_i`, i.e. `v_i - v_w = β v_i` with `β = min(1 + d_w/d_i, 1.5)` and
+//! `d` the distances to the wall face; mirror planes are free-slip: every particle within
+//! reach of a plane has an image across it with the normal velocity reversed (exact for a
+//! flow symmetric about the plane, as in the van Keken et al. 1997 benchmark). A free
+//! surface needs no condition: the sums simply end there.
+
+use super::kernel::Kernel;
+use super::neighbours::CellGrid;
+use super::particles::Particles;
+use super::stability::Walls;
+use super::vector::Vector;
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::{MatMut, Side};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Parameters of the creeping-flow solver (`[method.stokes]`, with `integrator = "stokes"`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stokes {
+    /// Pressure stabilisation α: the constraint is `∇·v = ∇·(τ ∇p)` with `τ = α h^2 / μ`
+    /// (Brezzi & Pitkäranta 1984); default 0.005. Without it the collocated constraint
+    /// `∇·v = 0` at every particle locks the flow (too many constraints for the velocities).
+    #[serde(default = "default_stabilization")]
+    pub stabilization: f64,
+    /// The pressure iterations stop when the constraint residual
+    /// `rms(∇·v - ∇·(τ∇p)) h / |v|_max` falls below this; default 1e-4.
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// Most pressure iterations in a step (ten times as many at the first step, which starts
+    /// from zero pressure); default 50.
+    #[serde(default = "default_iterations")]
+    pub max_iterations: u32,
+    /// Verlet skin of the neighbour lists over the support radius; default 0.2. The lists,
+    /// and with them the matrix pattern and its symbolic factorisation, are rebuilt when a
+    /// particle has moved half the skin.
+    #[serde(default = "default_skin")]
+    pub skin: f64,
+    /// Boussinesq reference density (kg/m^D) subtracted from every particle's weight, so only
+    /// density differences drive the flow (right in a closed box); default none (full weight,
+    /// needed with a free surface).
+    #[serde(default)]
+    pub reference_density: Option<f64>,
+    /// Weigh each particle against the mean density of its horizontal layer (bins one
+    /// spacing high) instead of `reference_density`; default true. A horizontally uniform
+    /// layering drives no flow, only a hydrostatic pressure, so this changes the pressure,
+    /// not the flow, of the continuous problem; discretely it spares the pressure gradient
+    /// the hydrostatic background it represents poorly (measured: with the full weight the
+    /// van Keken box at rest reaches vrms 0.3 instead of 3e-4).
+    #[serde(default = "yes")]
+    pub layer_mean_buoyancy: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn default_stabilization() -> f64 {
+    0.005
+}
+fn default_tolerance() -> f64 {
+    1e-4
+}
+fn default_iterations() -> u32 {
+    50
+}
+fn default_skin() -> f64 {
+    0.2
+}
+
+impl Default for Stokes {
+    fn default() -> Self {
+        Stokes {
+            stabilization: default_stabilization(),
+            tolerance: default_tolerance(),
+            max_iterations: default_iterations(),
+            skin: default_skin(),
+            reference_density: None,
+            layer_mean_buoyancy: true,
+        }
+    }
+}
+
+impl Stokes {
+    /// Checks ranges; the message names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.stabilization >= 0.0) {
+            return Err(format!(
+                "method.stokes.stabilization must be >= 0, got {}",
+                self.stabilization
+            ));
+        }
+        if !(self.tolerance > 0.0) {
+            return Err(format!(
+                "method.stokes.tolerance must be > 0, got {}",
+                self.tolerance
+            ));
+        }
+        if self.max_iterations == 0 {
+            return Err("method.stokes.max_iterations must be >= 1".into());
+        }
+        if !(self.skin >= 0.0) {
+            return Err(format!(
+                "method.stokes.skin must be >= 0, got {}",
+                self.skin
+            ));
+        }
+        if let Some(r) = self.reference_density {
+            if !(r >= 0.0) {
+                return Err(format!(
+                    "method.stokes.reference_density must be >= 0, got {r}"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A free-slip mirror plane `x[axis] = at`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mirror {
+    /// The axis normal to the plane.
+    pub axis: usize,
+    /// Its position (m).
+    pub at: f64,
+}
+
+impl Mirror {
+    fn reflect<const D: usize>(&self, mut x: Vector<D>) -> Vector<D> {
+        x[self.axis] = 2.0 * self.at - x[self.axis];
+        x
+    }
+}
+
+/// What the solver needs of the simulation's parameters.
+pub struct Context<'a, const D: usize> {
+    /// Body force per unit mass (m/s^2).
+    pub gravity: Vector<D>,
+    /// Rest density of each fluid kind (kg/m^D).
+    pub rest_density: &'a [f64],
+    /// Dynamic viscosity of each fluid kind (Pa s).
+    pub viscosity: &'a [f64],
+    /// Particle spacing (m): wall particles have volume `spacing^D`.
+    pub spacing: f64,
+    /// Smoothing length (m), for the divergence measure.
+    pub h: f64,
+    /// Free-slip planes.
+    pub mirrors: &'a [Mirror],
+    /// The container, whose edges are the wall faces of the no-slip extrapolation.
+    pub walls: &'a Walls<D>,
+}
+
+/// Cost and convergence of the last solve.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SolveStats {
+    /// Uzawa iterations (one Cholesky solve each).
+    pub iterations: u32,
+    /// `rms(∇·v) h / |v|_max` after the last iteration.
+    pub divergence: f64,
+    /// Unknowns (velocity components).
+    pub unknowns: usize,
+    /// Stored entries of the lower triangle of the matrix.
+    pub nonzeros: usize,
+    /// True when the symbolic factorisation of an earlier step was reused.
+    pub symbolic_reused: bool,
+    /// Wall time of neighbour lists and assembly (s).
+    pub assemble_s: f64,
+    /// Wall time of the factorisation, symbolic and numeric (s).
+    pub factor_s: f64,
+    /// Wall time of the triangular solves and pressure updates (s).
+    pub solve_s: f64,
+}
+
+/// Why a solve failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SolveError {
+    /// The matrix was not positive definite (no wall holds the fluid in place, or a
+    /// particle has no neighbours).
+    NotPositiveDefinite,
+}
+
+/// A neighbour of a fluid particle: particle index, and the mirror (`0` for the particle
+/// itself, `m + 1` for its image across plane `m`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Pair {
+    j: u32,
+    image: u8,
+}
+
+/// State kept between steps: neighbour lists with skin, the matrix pattern and its symbolic
+/// factorisation, and statistics.
+pub struct Solver<const D: usize> {
+    params: Stokes,
+    start: Vec<usize>,
+    pairs: Vec<Pair>,
+    built_at: Vec<Vector<D>>,
+    dof: Vec<u32>,
+    particle_of: Vec<u32>,
+    /// Per particle: distance of a wall particle to its wall face and that face's index.
+    wall_face: Vec<(f64, usize)>,
+    pattern: Option<(SymbolicSparseColMat<usize>, SymbolicLlt<usize>)>,
+    /// Statistics of the last solve.
+    pub stats: SolveStats,
+    /// Symbolic factorisations computed so far.
+    pub symbolic_count: u64,
+    /// Solves so far.
+    pub solve_count: u64,
+}
+
+const NO_DOF: u32 = u32::MAX;
+
+impl<const D: usize> Solver<D> {
+    /// A solver with no neighbour lists yet.
+    pub fn new(params: Stokes) -> Self {
+        Solver {
+            params,
+            start: Vec::new(),
+            pairs: Vec::new(),
+            built_at: Vec::new(),
+            dof: Vec::new(),
+            particle_of: Vec::new(),
+            wall_face: Vec::new(),
+            pattern: None,
+            stats: SolveStats::default(),
+            symbolic_count: 0,
+            solve_count: 0,
+        }
+    }
+
+    /// Radius the neighbour grid must cover for a kernel of support `support`.
+    pub fn search_radius(params: &Stokes, support: f64) -> f64 {
+        support * (1.0 + params.skin)
+    }
+
+    fn lists_valid(&self, p: &Particles<D>, support: f64) -> bool {
+        if self.built_at.len() != p.len() {
+            return false;
+        }
+        let limit = 0.5 * self.params.skin * support;
+        let limit2 = limit * limit;
+        p.pos
+            .iter()
+            .zip(&self.built_at)
+            .all(|(&x, &x0)| (x - x0).norm2() <= limit2)
+    }
+
+    /// Sorts the particles by cell and rebuilds neighbour lists (with skin) of every fluid
+    /// particle, images across mirror planes included, and the wall-face distances.
+    fn rebuild(&mut self, p: &mut Particles<D>, grid: &mut CellGrid<D>, ctx: &Context<'_, D>) {
+        grid.sort(p);
+        let n = p.len();
+        self.dof.clear();
+        self.particle_of.clear();
+        for i in 0..n {
+            if p.kind[i].is_fluid() {
+                self.dof.push(self.particle_of.len() as u32);
+                self.particle_of.push(i as u32);
+            } else {
+                self.dof.push(NO_DOF);
+            }
+        }
+        let lists: Vec<Vec<Pair>> = self
+            .particle_of
+            .par_iter()
+            .map(|&i| {
+                let i = i as usize;
+                let mut out = Vec::with_capacity(40);
+                grid.for_each_neighbour(&p.pos, i, |j, _, _| {
+                    if j != i {
+                        out.push(Pair {
+                            j: j as u32,
+                            image: 0,
+                        });
+                    }
+                });
+                for (m, mirror) in ctx.mirrors.iter().enumerate() {
+                    let xm = mirror.reflect(p.pos[i]);
+                    grid.for_each_near_point(&p.pos, xm, |j, _, _| {
+                        out.push(Pair {
+                            j: j as u32,
+                            image: m as u8 + 1,
+                        });
+                    });
+                }
+                out
+            })
+            .collect();
+        self.start.clear();
+        self.pairs.clear();
+        self.start.push(0);
+        for l in lists {
+            self.pairs.extend_from_slice(&l);
+            self.start.push(self.pairs.len());
+        }
+        self.built_at.clear();
+        self.built_at.extend_from_slice(&p.pos);
+        let faces = faces(ctx.walls);
+        self.wall_face = (0..n)
+            .map(|i| {
+                if p.kind[i].is_fluid() || faces.is_empty() {
+                    (0.0, 0)
+                } else {
+                    faces
+                        .iter()
+                        .enumerate()
+                        .map(|(s, f)| (f.distance(p.pos[i]), s))
+                        .fold((f64::MAX, 0), |a, b| if b.0 < a.0 { b } else { a })
+                }
+            })
+            .collect();
+        self.pattern = None;
+    }
+
+    /// Solves for the velocity and pressure of every fluid particle at the current
+    /// positions; writes `vel`, `p` (warm start of the next solve) and `rho = m/V`.
+    pub fn solve<K: Kernel<D>>(
+        &mut self,
+        k: K,
+        p: &mut Particles<D>,
+        grid: &mut CellGrid<D>,
+        ctx: &Context<'_, D>,
+        first: bool,
+    ) -> Result<(), SolveError> {
+        let t0 = Instant::now();
+        let support = k.support();
+        let rebuilt = !self.lists_valid(p, support);
+        if rebuilt {
+            self.rebuild(p, grid, ctx);
+        }
+        let nf = self.particle_of.len();
+        let dim = D as f64;
+        let faces = faces(ctx.walls);
+        let wall_volume = ctx.spacing.powi(D as i32);
+        let pos = &p.pos;
+        let image_of = |i: usize, pair: Pair| -> (usize, Vector<D>) {
+            let j = pair.j as usize;
+            let xj = match pair.image {
+                0 => pos[j],
+                m => ctx.mirrors[m as usize - 1].reflect(pos[j]),
+            };
+            (j, pos[i] - xj)
+        };
+        // Number-density volumes of fluid particles.
+        let w0 = k.w(0.0);
+        let vol: Vec<f64> = (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                let a = self.dof[i];
+                if a == NO_DOF {
+                    return wall_volume;
+                }
+                let a = a as usize;
+                let mut s = w0;
+                for &pair in &self.pairs[self.start[a]..self.start[a + 1]] {
+                    let (_, rij) = image_of(i, pair);
+                    s += k.w(rij.norm());
+                }
+                1.0 / s
+            })
+            .collect();
+        // Divergence rows: D_i v = Σ_b g_ib · v_b.
+        let mu_of = |i: usize| ctx.viscosity[p.kind[i].index()];
+        let beta_of = |i: usize, w: usize| -> f64 {
+            let (dw, face) = self.wall_face[w];
+            match faces.get(face) {
+                Some(f) => (1.0 + dw / f.distance(pos[i]).max(1e-12)).min(1.5),
+                None => 1.0,
+            }
+        };
+        let drows: Vec<Vec<(u32, Vector<D>)>> = (0..nf)
+            .into_par_iter()
+            .map(|a| {
+                let i = self.particle_of[a] as usize;
+                let mut row: Vec<(u32, Vector<D>)> = Vec::with_capacity(48);
+                let mut diag = Vector::<D>::ZERO;
+                for &pair in &self.pairs[self.start[a]..self.start[a + 1]] {
+                    let (j, rij) = image_of(i, pair);
+                    let r = rij.norm();
+                    let grad = if r > 0.0 {
+                        rij * k.dw_over_r(r)
+                    } else {
+                        Vector::ZERO
+                    };
+                    let b = self.dof[j];
+                    if b == NO_DOF {
+                        diag -= grad * (vol[j] * beta_of(i, j));
+                        continue;
+                    }
+                    diag -= grad * vol[j];
+                    let g = reflect_vec(ctx.mirrors, pair.image, grad) * vol[j];
+                    push_merge(&mut row, b, g);
+                }
+                push_merge(&mut row, a as u32, diag);
+                row.sort_by_key(|e| e.0);
+                row
+            })
+            .collect();
+        let columns: Vec<Vec<(u32, [[f64; D]; D])>> = (0..nf)
+            .into_par_iter()
+            .map(|a| {
+                let i = self.particle_of[a] as usize;
+                let mut entries: Vec<(u32, [[f64; D]; D])> = Vec::with_capacity(256);
+                let mut diag = [[0.0; D]; D];
+                let mu_i = mu_of(i);
+                for &pair in &self.pairs[self.start[a]..self.start[a + 1]] {
+                    let (j, rij) = image_of(i, pair);
+                    let r = rij.norm();
+                    if r == 0.0 {
+                        continue;
+                    }
+                    let f = -k.dw_over_r(r);
+                    let e = rij / r;
+                    let b = self.dof[j];
+                    let (mu, scale) = if b == NO_DOF {
+                        (mu_i, beta_of(i, j))
+                    } else {
+                        let mu_j = mu_of(j);
+                        (2.0 * mu_i * mu_j / (mu_i + mu_j), 1.0)
+                    };
+                    let c = vol[i] * vol[j] * f * mu;
+                    let mut pm = [[0.0; D]; D];
+                    for (r_, row) in pm.iter_mut().enumerate() {
+                        for (c_, x) in row.iter_mut().enumerate() {
+                            let id = if r_ == c_ { 1.0 } else { 0.0 };
+                            *x = c * (id + (dim + 2.0) * e[r_] * e[c_]);
+                        }
+                    }
+                    add_block(&mut diag, &pm, scale);
+                    if b != NO_DOF {
+                        let mut off = pm;
+                        if pair.image > 0 {
+                            let axis = ctx.mirrors[pair.image as usize - 1].axis;
+                            for row in off.iter_mut() {
+                                row[axis] = -row[axis];
+                            }
+                        }
+                        let mut neg = [[0.0; D]; D];
+                        add_block(&mut neg, &off, -1.0);
+                        entries.push((b, neg));
+                    }
+                }
+                entries.push((a as u32, diag));
+                entries.sort_by_key(|e| e.0);
+                let mut merged: Vec<(u32, [[f64; D]; D])> = Vec::with_capacity(entries.len());
+                for (b, blk) in entries {
+                    if b < a as u32 {
+                        continue;
+                    }
+                    match merged.last_mut() {
+                        Some(last) if last.0 == b => add_block(&mut last.1, &blk, 1.0),
+                        _ => merged.push((b, blk)),
+                    }
+                }
+                merged
+            })
+            .collect();
+        // Lower triangle, column by column: column a·D + c, rows b·D + r (r >= c when b = a).
+        let n = nf * D;
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::new();
+        let mut values = Vec::new();
+        col_ptr.push(0usize);
+        for (a, col) in columns.iter().enumerate() {
+            for c in 0..D {
+                for &(b, blk) in col {
+                    let b = b as usize;
+                    // A[bD + r, aD + c] = block(b, a)[r][c] = block(a, b)[c][r].
+                    for (r, &value) in blk[c].iter().enumerate() {
+                        if b == a && r < c {
+                            continue;
+                        }
+                        row_idx.push(b * D + r);
+                        values.push(value);
+                    }
+                }
+                col_ptr.push(row_idx.len());
+            }
+        }
+        let t1 = Instant::now();
+        let reused = self.pattern.is_some();
+        if self.pattern.is_none() {
+            let sym = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+            let llt = SymbolicLlt::try_new(sym.as_ref(), Side::Lower)
+                .map_err(|_| SolveError::NotPositiveDefinite)?;
+            self.symbolic_count += 1;
+            self.pattern = Some((sym, llt));
+        }
+        let (sym, symbolic) = self.pattern.as_ref().expect("pattern was just built");
+        let mat = SparseColMatRef::new(sym.as_ref(), &values);
+        let llt = Llt::try_new_with_symbolic(symbolic.clone(), mat, Side::Lower)
+            .map_err(|_| SolveError::NotPositiveDefinite)?;
+        let t2 = Instant::now();
+        // Body forces.
+        let mut force = vec![0.0; n];
+        let reference = self.params.reference_density.unwrap_or(0.0);
+        let up = ctx.gravity.norm();
+        let layer = |x: Vector<D>| -> i64 {
+            if up > 0.0 {
+                (-(x.dot(ctx.gravity)) / up / ctx.spacing).floor() as i64
+            } else {
+                0
+            }
+        };
+        let mut layers: std::collections::BTreeMap<i64, (f64, f64)> = Default::default();
+        if self.params.layer_mean_buoyancy {
+            for &i in &self.particle_of {
+                let i = i as usize;
+                let e = layers.entry(layer(p.pos[i])).or_insert((0.0, 0.0));
+                e.0 += ctx.rest_density[p.kind[i].index()] * vol[i];
+                e.1 += vol[i];
+            }
+        }
+        for a in 0..nf {
+            let i = self.particle_of[a] as usize;
+            let background = match layers.get(&layer(p.pos[i])) {
+                Some(&(m, v)) => m / v,
+                None => reference,
+            };
+            let w = (ctx.rest_density[p.kind[i].index()] - background) * vol[i];
+            for c in 0..D {
+                force[a * D + c] = w * ctx.gravity[c];
+            }
+        }
+        // Pressure-stabilisation Laplacian, (L_τ q)_i = Σ_j 2 V_j F_ij τ_ij (q_j - q_i) with
+        // τ_ij = α h^2 / μ_ij, fluid neighbours (images included) only.
+        let alpha_h2 = self.params.stabilization * ctx.h * ctx.h;
+        let lap: Vec<Vec<(u32, f64)>> = (0..nf)
+            .into_par_iter()
+            .map(|a| {
+                let i = self.particle_of[a] as usize;
+                let mu_i = mu_of(i);
+                let mut row: Vec<(u32, f64)> = Vec::with_capacity(32);
+                for &pair in &self.pairs[self.start[a]..self.start[a + 1]] {
+                    let (j, rij) = image_of(i, pair);
+                    let b = self.dof[j];
+                    let r = rij.norm();
+                    if b == NO_DOF || b == a as u32 || r == 0.0 {
+                        continue;
+                    }
+                    let mu_j = mu_of(j);
+                    let mu = 2.0 * mu_i * mu_j / (mu_i + mu_j);
+                    let c = 2.0 * vol[j] * (-k.dw_over_r(r)) * alpha_h2 / mu;
+                    row.push((b, c));
+                }
+                row
+            })
+            .collect();
+        let vol_f: Vec<f64> = self.particle_of.iter().map(|&i| vol[i as usize]).collect();
+        let mu_f: Vec<f64> = self
+            .particle_of
+            .iter()
+            .map(|&i| mu_of(i as usize))
+            .collect();
+        // Helpers: Dᵀ M q (into a velocity vector), D u, and M L_τ q.
+        let grad_t = |q: &[f64], out: &mut [f64]| {
+            out.iter_mut().for_each(|x| *x = 0.0);
+            for (o, row) in drows.iter().enumerate() {
+                let s = vol_f[o] * q[o];
+                for &(b, g) in row {
+                    for c in 0..D {
+                        out[b as usize * D + c] += g[c] * s;
+                    }
+                }
+            }
+        };
+        let div = |u: &[f64], out: &mut [f64]| {
+            for (o, row) in drows.iter().enumerate() {
+                let mut d = 0.0;
+                for &(b, g) in row {
+                    for c in 0..D {
+                        d += g[c] * u[b as usize * D + c];
+                    }
+                }
+                out[o] = d;
+            }
+        };
+        let lap_m = |q: &[f64], out: &mut [f64]| {
+            for (o, row) in lap.iter().enumerate() {
+                let s: f64 = row.iter().map(|&(b, c)| c * (q[b as usize] - q[o])).sum();
+                out[o] = vol_f[o] * s;
+            }
+        };
+        let solve_k = |x: &mut [f64]| {
+            llt.solve_in_place(MatMut::from_column_major_slice_mut(x, n, 1));
+        };
+        // Preconditioned conjugate gradients on the Schur complement
+        // S q = M D K⁻¹ Dᵀ M q - M L_τ q, with S p = -M D K⁻¹ M f, preconditioner diag(V/μ)⁻¹.
+        let mut pressure: Vec<f64> = if first {
+            vec![0.0; nf]
+        } else {
+            self.particle_of.iter().map(|&i| p.p[i as usize]).collect()
+        };
+        let max_it = if first {
+            10 * self.params.max_iterations
+        } else {
+            self.params.max_iterations
+        };
+        let mut x = vec![0.0; n];
+        grad_t(&pressure, &mut x);
+        for (xi, fi) in x.iter_mut().zip(&force) {
+            *xi += fi;
+        }
+        solve_k(&mut x);
+        let (mut dv, mut lq) = (vec![0.0; nf], vec![0.0; nf]);
+        div(&x, &mut dv);
+        lap_m(&pressure, &mut lq);
+        // r = -M D v + M L_τ p.
+        let mut r: Vec<f64> = (0..nf).map(|o| -vol_f[o] * dv[o] + lq[o]).collect();
+        let measure_of = |r: &[f64], v: &[f64]| -> f64 {
+            let vmax2 = (0..nf)
+                .map(|a| (0..D).map(|c| v[a * D + c] * v[a * D + c]).sum::<f64>())
+                .fold(0.0f64, f64::max);
+            let (mut s2, mut sv) = (0.0, 0.0);
+            for o in 0..nf {
+                let e = r[o] / vol_f[o];
+                s2 += vol_f[o] * e * e;
+                sv += vol_f[o];
+            }
+            if vmax2 > 0.0 {
+                (s2 / sv).sqrt() * ctx.h / vmax2.sqrt()
+            } else {
+                0.0
+            }
+        };
+        let mut measure = measure_of(&r, &x);
+        let mut z: Vec<f64> = (0..nf).map(|o| r[o] * mu_f[o] / vol_f[o]).collect();
+        let mut d = z.clone();
+        let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
+        let mut iterations = 0;
+        let mut u = vec![0.0; n];
+        let mut sd = vec![0.0; nf];
+        while iterations < max_it && measure >= self.params.tolerance {
+            grad_t(&d, &mut u);
+            solve_k(&mut u);
+            div(&u, &mut dv);
+            lap_m(&d, &mut lq);
+            for o in 0..nf {
+                sd[o] = vol_f[o] * dv[o] - lq[o];
+            }
+            let dsd: f64 = d.iter().zip(&sd).map(|(a, b)| a * b).sum();
+            if !(dsd > 0.0) {
+                break;
+            }
+            let step = rz / dsd;
+            for o in 0..nf {
+                pressure[o] += step * d[o];
+                r[o] -= step * sd[o];
+            }
+            for (xi, ui) in x.iter_mut().zip(&u) {
+                *xi += step * ui;
+            }
+            iterations += 1;
+            measure = measure_of(&r, &x);
+            for o in 0..nf {
+                z[o] = r[o] * mu_f[o] / vol_f[o];
+            }
+            let rz_new: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
+            let beta = rz_new / rz;
+            rz = rz_new;
+            for o in 0..nf {
+                d[o] = z[o] + beta * d[o];
+            }
+        }
+        let t3 = Instant::now();
+        for a in 0..nf {
+            let i = self.particle_of[a] as usize;
+            p.vel[i] = Vector(std::array::from_fn(|c| x[a * D + c]));
+            p.p[i] = pressure[a];
+            p.rho[i] = p.mass[i] / vol[i];
+            p.acc[i] = Vector::ZERO;
+            p.drho[i] = 0.0;
+        }
+        self.solve_count += 1;
+        self.stats = SolveStats {
+            iterations,
+            divergence: measure,
+            unknowns: n,
+            nonzeros: values.len(),
+            symbolic_reused: reused && !rebuilt,
+            assemble_s: (t1 - t0).as_secs_f64(),
+            factor_s: (t2 - t1).as_secs_f64(),
+            solve_s: (t3 - t2).as_secs_f64(),
+        };
+        Ok(())
+    }
+}
+
+/// Adds `s` times `b` to `a`.
+fn add_block<const D: usize>(a: &mut [[f64; D]; D], b: &[[f64; D]; D], s: f64) {
+    for (ra, rb) in a.iter_mut().zip(b) {
+        for (x, y) in ra.iter_mut().zip(rb) {
+            *x += s * y;
+        }
+    }
+}
+
+/// Adds `g` to the entry of unknown `b` in a short row, or appends it.
+fn push_merge<const D: usize>(row: &mut Vec<(u32, Vector<D>)>, b: u32, g: Vector<D>) {
+    match row.iter_mut().find(|e| e.0 == b) {
+        Some(e) => e.1 += g,
+        None => row.push((b, g)),
+    }
+}
+
+/// A vector seen through the image across mirror `image` (0: none): since
+/// `(S v)·g = v·(S g)`, reflecting the coefficient reflects the neighbour's velocity.
+fn reflect_vec<const D: usize>(mirrors: &[Mirror], image: u8, mut g: Vector<D>) -> Vector<D> {
+    if image > 0 {
+        let axis = mirrors[image as usize - 1].axis;
+        g[axis] = -g[axis];
+    }
+    g
+}
+
+/// A straight wall face: the segment `a`-`b` in the x-y plane.
+struct Face {
+    a: [f64; 2],
+    b: [f64; 2],
+}
+
+impl Face {
+    /// Distance from the first two coordinates of `x` to the segment.
+    fn distance<const D: usize>(&self, x: Vector<D>) -> f64 {
+        let (dx, dy) = (self.b[0] - self.a[0], self.b[1] - self.a[1]);
+        let (px, py) = (x[0] - self.a[0], x[1] - self.a[1]);
+        let l2 = dx * dx + dy * dy;
+        let t = if l2 > 0.0 {
+            ((px * dx + py * dy) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let (ex, ey) = (px - t * dx, py - t * dy);
+        (ex * ex + ey * ey).sqrt()
+    }
+}
+
+fn faces<const D: usize>(walls: &Walls<D>) -> Vec<Face> {
+    let n = walls.polygon.len();
+    if D < 2 || n < 2 {
+        return Vec::new();
+    }
+    (0..n)
+        .map(|s| {
+            let (a, b) = (walls.polygon[s], walls.polygon[(s + 1) % n]);
+            Face {
+                a: [a[0], a[1]],
+                b: [b[0], b[1]],
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,101 @@
+//! The creeping-flow integrator (`integrator = "stokes"`) and the van Keken scene: a layered
+//! box at rest stays at rest, the solver's statistics reach `diagnostics.csv`, and
+//! inconsistent definitions are refused before anything runs.
+
+use crate::harness::{col, expect_exit, read_csv, scratch, write};
+
+const BOX: &str = r#"
+name = "vk"
+[scene]
+kind = "van_keken"
+spacing = 0.05
+amplitude = 0.0
+[physics]
+gravity = [0.0, -10.0]
+viscosity = 0.1
+[method]
+integrator = "stokes"
+time_step = { cfl = { courant = 0.2, max_dt = 5.0 } }
+[run]
+end_time = 20.0
+diagnostics_every = 1
+[output]
+recording = false
+"#;
+
+/// `vrms` of every row of a run of `text`, with the run's diagnostics.
+fn run_vrms(dir: &std::path::Path, text: &str) -> (Vec<String>, Vec<Vec<String>>, Vec<f64>) {
+    write(dir, "vk.toml", text);
+    expect_exit(dir, &["run", "vk.toml", "--out", "out", "--force"], 0);
+    let (h, rows) = read_csv(&dir.join("out/vk/runs/run/diagnostics.csv"));
+    let v = rows
+        .iter()
+        .map(|r| r[col(&h, "vrms")].parse().unwrap())
+        .collect();
+    (h, rows, v)
+}
+
+#[test]
+fn a_flat_layering_stays_at_rest_and_the_solver_reports_its_cost() {
+    let dir = scratch("stokes-rest");
+    // Layer-mean buoyancy (the default): a flat layering has no force at all.
+    let (h, rows, vrms) = run_vrms(&dir, BOX);
+    assert!(rows.len() >= 4, "{} rows", rows.len());
+    assert!(vrms.iter().all(|&v| v < 1e-12), "{vrms:?}");
+    for r in &rows {
+        let unknowns: f64 = r[col(&h, "solver_unknowns")].parse().unwrap();
+        assert_eq!(
+            unknowns,
+            2.0 * 18.0 * 20.0,
+            "two velocity components per particle"
+        );
+        assert!(r[col(&h, "solver_nonzeros")].parse::<f64>().unwrap() > unknowns);
+        assert!(r[col(&h, "solver_seconds")].parse::<f64>().unwrap() >= 0.0);
+    }
+    // Nothing moves, so the neighbour lists and the symbolic factorisation are reused.
+    assert_eq!(rows.last().unwrap()[col(&h, "symbolic_reused")], "1");
+    // The full weight of the dense layer against the buoyant one's density: the pressure now
+    // carries a hydrostatic load, which the discrete gradient balances only to within a
+    // spurious flow that then decays (measured at 40 particles per height: 7.9e-5 at the
+    // first solve, 1.5e-5 at t = 20, against a velocity scale of 1 and the benchmark's
+    // initial flow of about 3e-4): why layer-mean buoyancy is the default.
+    let full = BOX.replace("spacing = 0.05", "spacing = 0.025").replace(
+        "time_step = { cfl = { courant = 0.2, max_dt = 5.0 } }",
+        "time_step = { cfl = { courant = 0.2, max_dt = 5.0 } }\n\
+             stokes = { reference_density = 1000.0, layer_mean_buoyancy = false }",
+    );
+    let (_, _, vrms) = run_vrms(&dir, &full);
+    assert!(vrms[0] < 1e-4, "{vrms:?}");
+    assert!(
+        vrms[vrms.len() - 1] < 0.5 * vrms[0],
+        "the spurious flow decays: {vrms:?}"
+    );
+}
+
+#[test]
+fn stokes_definitions_are_checked_before_running() {
+    let dir = scratch("stokes-bad");
+    for (text, needle) in [
+        (
+            BOX.replace("integrator = \"stokes\"", "integrator = \"symplectic\""),
+            "free-slip",
+        ),
+        (BOX.replace("max_dt = 5.0", "force = 0.25"), "max_dt"),
+        (
+            BOX.replace("viscosity = 0.1", "viscosity = 0.0"),
+            "physics.viscosity",
+        ),
+        (
+            BOX.replace("[run]", "stokes = { stabilization = -1.0 }\n[run]"),
+            "method.stokes.stabilization",
+        ),
+    ] {
+        write(&dir, "bad.toml", &text);
+        let err = expect_exit(&dir, &["run", "bad.toml", "--out", "out"], 2);
+        assert!(
+            err.contains("bad.toml") && err.contains(needle),
+            "{needle}: {err}"
+        );
+        assert!(!dir.join("out/vk").exists(), "nothing runs");
+    }
+}
