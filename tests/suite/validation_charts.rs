@@ -18,7 +18,8 @@ use std::process::{Command, Output};
 const VALIDATION_HEADER: &str = "case,method,resolution,n_particles,bottom_pressure_error,\
 pressure_rms_error,density_error,front_rms_error,koshizuka_front_rms_error,\
 residual_height_rms_error,bubble_error,spike_error,growth_rate_error,mass_error,\
-energy_drift_error,primary_error,wall_time_s,particle_steps_per_s,run_id,status,spacing,quick";
+energy_drift_error,vrms_peak_error,t_peak_error,vrms_peak,t_peak,growth_rate,primary_error,\
+wall_time_s,particle_steps_per_s,run_id,status,spacing,quick";
 
 /// Resolutions of every method with a resolution study.
 const RESOLUTIONS: [u32; 3] = [20, 40, 80];
@@ -62,7 +63,7 @@ impl FakeRun {
             self.primary
                 .map_or(String::new(), |e| format!("{}", factor * e))
         };
-        let mut errors = vec![String::new(); 11];
+        let mut errors = vec![String::new(); sphlab::validation::ERROR_COLUMNS.len()];
         if self.case == "hydrostatic" {
             errors[0] = error(1.0); // bottom_pressure_error
             errors[1] = error(0.5); // pressure_rms_error
@@ -78,6 +79,7 @@ impl FakeRun {
             format!("{}", self.n_particles()),
         ];
         cells.extend(errors);
+        cells.extend(sphlab::validation::VALUE_COLUMNS.map(|_| String::new()));
         cells.extend([
             error(1.0),
             format!("{}", 1e-5 * n.powi(3)),
