@@ -32,9 +32,10 @@
 //!   pressure `ρ0 g (H - y)`.
 //! - `vrms`: root-mean-square speed over the fluid area, `sqrt(Σ V |v|^2 / Σ V)` with
 //!   `V = m/ρ` (van Keken et al. 1997).
-//! - creeping flow only (`integrator = "stokes"`): `solver_iterations` (Uzawa iterations,
-//!   one Cholesky solve each), `solver_seconds` (assembly, factorisation and solves of the
-//!   step), `divergence_error` (`rms(∇·v) h / |v|_max` after the last iteration),
+//! - creeping flow only (`integrator = "stokes"`): `solver_iterations` (pressure iterations,
+//!   one pair of triangular solves each), `solver_seconds` (assembly, factorisation and solves of the
+//!   step), `divergence_error` (`rms(∇·v - ∇·(τ∇p)) h / |v|_max` after the last
+//!   iteration),
 //!   `solver_unknowns`, `solver_nonzeros` (lower triangle of the matrix), `symbolic_reused`
 //!   (1 when the step reused the symbolic factorisation).
 

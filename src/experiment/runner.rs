@@ -521,8 +521,14 @@ pub fn fit_growth(series: &[(f64, f64)], y0: f64, top: f64, dx: f64) -> (Option<
         .take_while(|(_, a)| *a <= hi)
         .map(|(t, a)| (t, a.ln()))
         .collect();
+    (least_squares_slope(&pts), lid)
+}
+
+/// The least-squares slope of `y` against `t` through at least three points; `None` with fewer
+/// or when every `t` is the same.
+pub fn least_squares_slope(pts: &[(f64, f64)]) -> Option<f64> {
     if pts.len() < 3 {
-        return (None, lid);
+        return None;
     }
     let n = pts.len() as f64;
     let (st, sy) = pts.iter().fold((0.0, 0.0), |(a, b), (t, y)| (a + t, b + y));
@@ -530,10 +536,7 @@ pub fn fit_growth(series: &[(f64, f64)], y0: f64, top: f64, dx: f64) -> (Option<
     let (num, den) = pts.iter().fold((0.0, 0.0), |(a, b), (t, y)| {
         (a + (t - mt) * (y - my), b + (t - mt) * (t - mt))
     });
-    if den <= 0.0 {
-        return (None, lid);
-    }
-    (Some(num / den), lid)
+    (den > 0.0).then(|| num / den)
 }
 
 /// Reused buffers of positions (and colour values) per kind for recording frames.

@@ -304,9 +304,9 @@ pub enum Integrator {
     /// at the midpoint; `v' = v + a dt`, `ρ' = ρ + ρ̇ dt`, `x' = x½ + v' dt/2`.
     Symplectic,
     /// Creeping flow (Stokes): no inertia; each step solves the Stokes equations for the
-    /// velocity at the current positions with implicit viscosity and an augmented-Lagrangian
-    /// pressure ([`crate::sim::stokes`], parameters in `[method.stokes]`), then moves the
-    /// particles with it (forward Euler, `x' = x + v dt`). `density`, `eos`, `pressure`,
+    /// velocity at the current positions with implicit viscosity and a stabilised pressure
+    /// ([`crate::sim::stokes`], parameters in `[method.stokes]`), then moves the particles
+    /// with it (forward Euler, `x' = x + v dt`). `density`, `eos`, `pressure`,
     /// `viscosity`, `boundary` and `density_diffusion` are not used: the viscosity of each
     /// fluid is `physics.viscosity` (and `viscosity_ratio` for the second) times
     /// `physics.rest_density`, walls are no-slip. The CFL step is `C h / |v|_max`, bounded by

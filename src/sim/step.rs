@@ -69,7 +69,6 @@ pub struct Simulation<const D: usize> {
     has_walls: bool,
     /// The creeping-flow solver, with `integrator = "stokes"`.
     pub stokes: Option<stokes::Solver<D>>,
-    container: Walls<D>,
     solver_error: Option<stokes::SolveError>,
 }
 
@@ -85,8 +84,16 @@ impl<const D: usize> Simulation<D> {
         monitor_limits: Limits,
     ) -> Self {
         let support = method.kernel.support_factor() * params.h;
-        let stokes = (method.integrator == Integrator::Stokes)
-            .then(|| stokes::Solver::new(method.stokes_params()));
+        // The creeping-flow solver's viscosities are dynamic: the kinematic ones times the
+        // first fluid's rest density.
+        let stokes = (method.integrator == Integrator::Stokes).then(|| {
+            let mu = params
+                .viscosity
+                .iter()
+                .map(|nu| nu * params.rest_density[0])
+                .collect();
+            stokes::Solver::new(method.stokes_params(), mu, &walls)
+        });
         let radius = match stokes {
             Some(_) => stokes::Solver::<D>::search_radius(&method.stokes_params(), support),
             None => params
@@ -97,7 +104,6 @@ impl<const D: usize> Simulation<D> {
         let grid = CellGrid::new(&domain, radius);
         let n = particles.len();
         let has_walls = particles.kind.iter().any(|k| !k.is_fluid());
-        let container = walls.clone();
         let monitor = Monitor::new(walls, domain, monitor_limits, &params);
         let mut sim = Simulation {
             particles,
@@ -117,7 +123,6 @@ impl<const D: usize> Simulation<D> {
             evaluated: false,
             has_walls,
             stokes,
-            container,
             solver_error: None,
         };
         // Densities, pressures and rates (or the creeping-flow velocity) of the initial state,
@@ -180,20 +185,12 @@ impl<const D: usize> Simulation<D> {
         let Some(solver) = self.stokes.as_mut() else {
             return;
         };
-        let mu: Vec<f64> = self
-            .params
-            .viscosity
-            .iter()
-            .map(|nu| nu * self.params.rest_density[0])
-            .collect();
         let ctx = stokes::Context {
             gravity: self.params.gravity,
             rest_density: &self.params.rest_density,
-            viscosity: &mu,
             spacing: self.params.spacing,
             h: self.params.h,
             mirrors: &self.params.mirrors,
-            walls: &self.container,
         };
         if let Err(e) = solver.solve(k, &mut self.particles, &mut self.grid, &ctx, first) {
             self.solver_error = Some(e);

@@ -171,30 +171,26 @@ impl Mirror {
     }
 }
 
-/// What the solver needs of the simulation's parameters.
+/// What the solver needs of the simulation's parameters at each solve.
 pub struct Context<'a, const D: usize> {
     /// Body force per unit mass (m/s^2).
     pub gravity: Vector<D>,
     /// Rest density of each fluid kind (kg/m^D).
     pub rest_density: &'a [f64],
-    /// Dynamic viscosity of each fluid kind (Pa s).
-    pub viscosity: &'a [f64],
-    /// Particle spacing (m): wall particles have volume `spacing^D`.
+    /// Particle spacing (m): the height of the layers of layer-mean buoyancy.
     pub spacing: f64,
-    /// Smoothing length (m), for the divergence measure.
+    /// Smoothing length (m), for the divergence measure and the stabilisation.
     pub h: f64,
     /// Free-slip planes.
     pub mirrors: &'a [Mirror],
-    /// The container, whose edges are the wall faces of the no-slip extrapolation.
-    pub walls: &'a Walls<D>,
 }
 
 /// Cost and convergence of the last solve.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SolveStats {
-    /// Uzawa iterations (one Cholesky solve each).
+    /// Pressure (conjugate-gradient) iterations, one pair of triangular solves each.
     pub iterations: u32,
-    /// `rms(∇·v) h / |v|_max` after the last iteration.
+    /// `rms(∇·v - ∇·(τ∇p)) h / |v|_max` after the last iteration.
     pub divergence: f64,
     /// Unknowns (velocity components).
     pub unknowns: usize,
@@ -230,6 +226,10 @@ struct Pair {
 /// factorisation, and statistics.
 pub struct Solver<const D: usize> {
     params: Stokes,
+    /// Dynamic viscosity of each fluid kind (Pa s).
+    viscosity: Vec<f64>,
+    /// The container's edges: the wall faces of the no-slip extrapolation.
+    faces: Vec<Face>,
     start: Vec<usize>,
     pairs: Vec<Pair>,
     built_at: Vec<Vector<D>>,
@@ -240,19 +240,18 @@ pub struct Solver<const D: usize> {
     pattern: Option<(SymbolicSparseColMat<usize>, SymbolicLlt<usize>)>,
     /// Statistics of the last solve.
     pub stats: SolveStats,
-    /// Symbolic factorisations computed so far.
-    pub symbolic_count: u64,
-    /// Solves so far.
-    pub solve_count: u64,
 }
 
 const NO_DOF: u32 = u32::MAX;
 
 impl<const D: usize> Solver<D> {
-    /// A solver with no neighbour lists yet.
-    pub fn new(params: Stokes) -> Self {
+    /// A solver with no neighbour lists yet, for fluids of the given dynamic viscosities in
+    /// the container `walls`.
+    pub fn new(params: Stokes, viscosity: Vec<f64>, walls: &Walls<D>) -> Self {
         Solver {
             params,
+            viscosity,
+            faces: faces(walls),
             start: Vec::new(),
             pairs: Vec::new(),
             built_at: Vec::new(),
@@ -261,8 +260,6 @@ impl<const D: usize> Solver<D> {
             wall_face: Vec::new(),
             pattern: None,
             stats: SolveStats::default(),
-            symbolic_count: 0,
-            solve_count: 0,
         }
     }
 
@@ -285,7 +282,7 @@ impl<const D: usize> Solver<D> {
 
     /// Sorts the particles by cell and rebuilds neighbour lists (with skin) of every fluid
     /// particle, images across mirror planes included, and the wall-face distances.
-    fn rebuild(&mut self, p: &mut Particles<D>, grid: &mut CellGrid<D>, ctx: &Context<'_, D>) {
+    fn rebuild(&mut self, p: &mut Particles<D>, grid: &mut CellGrid<D>, mirrors: &[Mirror]) {
         grid.sort(p);
         let n = p.len();
         self.dof.clear();
@@ -312,7 +309,7 @@ impl<const D: usize> Solver<D> {
                         });
                     }
                 });
-                for (m, mirror) in ctx.mirrors.iter().enumerate() {
+                for (m, mirror) in mirrors.iter().enumerate() {
                     let xm = mirror.reflect(p.pos[i]);
                     grid.for_each_near_point(&p.pos, xm, |j, _, _| {
                         out.push(Pair {
@@ -333,7 +330,7 @@ impl<const D: usize> Solver<D> {
         }
         self.built_at.clear();
         self.built_at.extend_from_slice(&p.pos);
-        let faces = faces(ctx.walls);
+        let faces = &self.faces;
         self.wall_face = (0..n)
             .map(|i| {
                 if p.kind[i].is_fluid() || faces.is_empty() {
@@ -362,14 +359,12 @@ impl<const D: usize> Solver<D> {
     ) -> Result<(), SolveError> {
         let t0 = Instant::now();
         let support = k.support();
-        let rebuilt = !self.lists_valid(p, support);
-        if rebuilt {
-            self.rebuild(p, grid, ctx);
+        if !self.lists_valid(p, support) {
+            self.rebuild(p, grid, ctx.mirrors);
         }
         let nf = self.particle_of.len();
         let dim = D as f64;
-        let faces = faces(ctx.walls);
-        let wall_volume = ctx.spacing.powi(D as i32);
+        let faces = &self.faces;
         let pos = &p.pos;
         let image_of = |i: usize, pair: Pair| -> (usize, Vector<D>) {
             let j = pair.j as usize;
@@ -379,14 +374,14 @@ impl<const D: usize> Solver<D> {
             };
             (j, pos[i] - xj)
         };
-        // Number-density volumes of fluid particles.
+        // Number-density volumes of fluid particles; a wall particle's is its own `m/ρ`.
         let w0 = k.w(0.0);
         let vol: Vec<f64> = (0..p.len())
             .into_par_iter()
             .map(|i| {
                 let a = self.dof[i];
                 if a == NO_DOF {
-                    return wall_volume;
+                    return p.mass[i] / p.rho[i];
                 }
                 let a = a as usize;
                 let mut s = w0;
@@ -398,7 +393,7 @@ impl<const D: usize> Solver<D> {
             })
             .collect();
         // Divergence rows: D_i v = Σ_b g_ib · v_b.
-        let mu_of = |i: usize| ctx.viscosity[p.kind[i].index()];
+        let mu_of = |i: usize| self.viscosity[p.kind[i].index()];
         let beta_of = |i: usize, w: usize| -> f64 {
             let (dw, face) = self.wall_face[w];
             match faces.get(face) {
@@ -521,7 +516,6 @@ impl<const D: usize> Solver<D> {
             let sym = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
             let llt = SymbolicLlt::try_new(sym.as_ref(), Side::Lower)
                 .map_err(|_| SolveError::NotPositiveDefinite)?;
-            self.symbolic_count += 1;
             self.pattern = Some((sym, llt));
         }
         let (sym, symbolic) = self.pattern.as_ref().expect("pattern was just built");
@@ -709,13 +703,12 @@ impl<const D: usize> Solver<D> {
             p.acc[i] = Vector::ZERO;
             p.drho[i] = 0.0;
         }
-        self.solve_count += 1;
         self.stats = SolveStats {
             iterations,
             divergence: measure,
             unknowns: n,
             nonzeros: values.len(),
-            symbolic_reused: reused && !rebuilt,
+            symbolic_reused: reused,
             assemble_s: (t1 - t0).as_secs_f64(),
             factor_s: (t2 - t1).as_secs_f64(),
             solve_s: (t3 - t2).as_secs_f64(),

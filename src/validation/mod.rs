@@ -709,17 +709,7 @@ pub fn fit_exponential_growth(curve: &[(f64, f64)], t_max: f64) -> Option<f64> {
         .filter(|p| p.0 <= t_max && p.1 > 0.0)
         .map(|&(t, y)| (t, y.ln()))
         .collect();
-    if pts.len() < 3 {
-        return None;
-    }
-    let n = pts.len() as f64;
-    let (mt, my) = (
-        pts.iter().map(|p| p.0).sum::<f64>() / n,
-        pts.iter().map(|p| p.1).sum::<f64>() / n,
-    );
-    let sxx: f64 = pts.iter().map(|p| (p.0 - mt).powi(2)).sum();
-    let sxy: f64 = pts.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum();
-    (sxx > 0.0).then(|| sxy / sxx)
+    runner::least_squares_slope(&pts)
 }
 
 /// [`rms_relative_error`] of `simulated` against `reference`; also appends the simulated

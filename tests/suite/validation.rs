@@ -5,7 +5,9 @@
 use crate::harness::{col, expect_exit, read_csv, scratch, write};
 use sphlab::sim::eos::EquationOfState;
 use sphlab::sim::method::Eos;
-use sphlab::validation::{fit_cosh_growth, interpolate, reference};
+use sphlab::validation::{
+    first_peak, fit_cosh_growth, fit_exponential_growth, interpolate, reference,
+};
 use std::path::Path;
 
 #[test]
@@ -83,6 +85,36 @@ fn interpolation_and_cosh_growth_fit_are_exact_on_exact_data() {
     assert!(
         (fit - sigma).abs() < 1e-6,
         "fitted σ = {fit}, exact {sigma}"
+    );
+}
+
+#[test]
+fn vrms_peak_and_exponential_growth_are_exact_on_exact_data() {
+    // A parabola sampled off its vertex (t = 10.3, y = 2): the parabola through the three
+    // samples around the maximum is the curve itself.
+    let curve: Vec<(f64, f64)> = (0..30)
+        .map(|i| {
+            let t = i as f64;
+            (t, 2.0 - 0.01 * (t - 10.3).powi(2))
+        })
+        .collect();
+    let (t, y) = first_peak(&curve).expect("the curve falls below 90 % of its maximum");
+    assert!(
+        (t - 10.3).abs() < 1e-9 && (y - 2.0).abs() < 1e-12,
+        "({t}, {y})"
+    );
+    let rising: Vec<(f64, f64)> = (0..10).map(|i| (i as f64, i as f64)).collect();
+    assert_eq!(first_peak(&rising), None, "no peak before the curve falls");
+    let sigma = 0.01094;
+    let growth: Vec<(f64, f64)> = (0..50)
+        .map(|i| (5.0 * i as f64, 3e-4 * (sigma * 5.0 * i as f64).exp()))
+        .collect();
+    let fit = fit_exponential_growth(&growth, 100.0).expect("21 points");
+    assert!((fit - sigma).abs() < 1e-12, "{fit}");
+    assert_eq!(
+        fit_exponential_growth(&growth, 5.0),
+        None,
+        "two points are too few"
     );
 }
 
