@@ -28,7 +28,7 @@ try:
     import plotting
     import sphdata
     from charts import GROUP_MARKERS, Chart, sentence
-    from plotting import format_value, tag
+    from plotting import tag
     from report import cell
     from sphdata import AnalysisError, malformed
 except ImportError as err:
@@ -145,7 +145,7 @@ class Run:
 
     def describe(self):
         """`wcsph at resolution 80 (unstable)` for captions."""
-        return f"{self.method} at resolution {format_value(self.resolution)} ({self.status})"
+        return f"{self.method} at resolution {format_resolution(self.resolution)} ({self.status})"
 
 
 @dataclass
@@ -332,7 +332,7 @@ def method_line(ax, points, method, style):
     (line,) = ax.plot(xs, ys, lw=1.5, ms=6, mec="black", zorder=3, **style)
     for x, y, n in zip(xs, ys, resolutions, strict=True):
         ax.annotate(
-            format_value(n),
+            format_resolution(n),
             (x, y),
             xytext=(5, 4),
             textcoords="offset points",
@@ -405,9 +405,15 @@ def convergence_chart(case, runs, styles):
     return Chart(f"convergence_{case}", title, caption, fig)
 
 
+def format_resolution(resolution):
+    """Particles across the case's length, to four significant digits (a spacing of 0.016667
+    gives 60, not 59.9988)."""
+    return f"{resolution:.4g}"
+
+
 def curve_labels(curves):
     """{key: `method, resolution N`}, with ` [run id]` where that is not unique."""
-    labels = {k: f"{c.method}, resolution {format_value(c.resolution)}" for k, c in curves.items()}
+    labels = {k: f"{c.method}, resolution {format_resolution(c.resolution)}" for k, c in curves.items()}
     counts = {}
     for label in labels.values():
         counts[label] = counts.get(label, 0) + 1

@@ -31,9 +31,11 @@
 //!   of fluid outside the tank (particle masses are constant, so mass is lost only through or
 //!   over the walls). Primary: energy drift.
 //! - `van_keken` (van Keken et al. 1997, Stokes-regime Rayleigh-Taylor, case 1a and the
-//!   viscosity contrasts 1b, 1c): `vrms_peak` and `t_peak`, the first maximum of the `vrms`
-//!   diagnostic (the largest value before `vrms` first falls below 90 % of its running
-//!   maximum, refined by a parabola through the three points around it), and `growth_rate`,
+//!   viscosity contrasts 1b, 1c): `vrms_peak` and `t_peak`, the peak of the `vrms`
+//!   diagnostic (its largest value, when `vrms` later falls below 90 % of it, so that the
+//!   initial transient does not count; for 1a within the run's t <= 800 this is the
+//!   benchmark's first peak), refined by a parabola through the three points around it, and
+//!   `growth_rate`,
 //!   the least-squares slope of `ln vrms` over `t <= t_peak / 4` (the linear phase, where
 //!   `vrms ∝ e^(σt)`). Errors against the benchmark's 0.0030916 at t = 208.99 (its finest
 //!   code, HS 81x81) and the theoretical growth rate 0.01094019, for the isoviscous case
@@ -612,7 +614,7 @@ fn evaluate(
         }
         (Case::VanKeken, Scene::VanKeken { .. }) => {
             let vrms: Vec<(f64, f64)> = series.pairs("vrms").collect();
-            let peak = first_peak(&vrms);
+            let peak = main_peak(&vrms);
             let growth = peak.and_then(|(t, _)| fit_exponential_growth(&vrms, 0.25 * t));
             row.values = [peak.map(|p| p.1), peak.map(|p| p.0), growth];
             let r = reference::VAN_KEKEN_1A;
@@ -666,25 +668,17 @@ fn length(scene: &Scene) -> f64 {
     }
 }
 
-/// The first maximum `(t, y)` of a noisy curve: the largest value before the curve first
-/// falls below 90 % of its running maximum, refined by the parabola through it and its two
-/// neighbours. `None` when the curve never falls that far (no peak yet).
-pub fn first_peak(curve: &[(f64, f64)]) -> Option<(f64, f64)> {
-    let mut best = 0usize;
-    let mut fell = false;
-    for (k, &(_, y)) in curve.iter().enumerate() {
-        if y > curve[best].1 {
-            best = k;
-        } else if y < 0.9 * curve[best].1 {
-            fell = true;
-            break;
-        }
-    }
-    if !fell {
+/// The peak `(t, y)` of a curve that rises and falls: its largest value, provided the curve
+/// later falls below 90 % of it (so a run that ends still rising has no peak), refined by the
+/// parabola through it and its two neighbours. An early transient smaller than the peak does
+/// not count as the peak.
+pub fn main_peak(curve: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let best = (0..curve.len()).reduce(|a, b| if curve[b].1 > curve[a].1 { b } else { a })?;
+    let (t1, y1) = curve[best];
+    if !curve[best..].iter().any(|p| p.1 < 0.9 * y1) {
         return None;
     }
-    let (t1, y1) = curve[best];
-    if best == 0 || best + 1 >= curve.len() {
+    if best == 0 {
         return Some((t1, y1));
     }
     let ((t0, y0), (t2, y2)) = (curve[best - 1], curve[best + 1]);

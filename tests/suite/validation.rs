@@ -6,7 +6,7 @@ use crate::harness::{col, expect_exit, read_csv, scratch, write};
 use sphlab::sim::eos::EquationOfState;
 use sphlab::sim::method::Eos;
 use sphlab::validation::{
-    first_peak, fit_cosh_growth, fit_exponential_growth, interpolate, reference,
+    fit_cosh_growth, fit_exponential_growth, interpolate, main_peak, reference,
 };
 use std::path::Path;
 
@@ -98,13 +98,18 @@ fn vrms_peak_and_exponential_growth_are_exact_on_exact_data() {
             (t, 2.0 - 0.01 * (t - 10.3).powi(2))
         })
         .collect();
-    let (t, y) = first_peak(&curve).expect("the curve falls below 90 % of its maximum");
+    let (t, y) = main_peak(&curve).expect("the curve falls below 90 % of its maximum");
     assert!(
         (t - 10.3).abs() < 1e-9 && (y - 2.0).abs() < 1e-12,
         "({t}, {y})"
     );
     let rising: Vec<(f64, f64)> = (0..10).map(|i| (i as f64, i as f64)).collect();
-    assert_eq!(first_peak(&rising), None, "no peak before the curve falls");
+    assert_eq!(main_peak(&rising), None, "no peak before the curve falls");
+    // An early bump that falls by more than 10 % is a transient, not the peak.
+    let mut bumped = vec![(0.0, 1.5), (1.0, 1.6), (2.0, 1.0)];
+    bumped.extend(curve.iter().map(|&(t, y)| (t + 3.0, y)));
+    let (t, _) = main_peak(&bumped).expect("a peak");
+    assert!((t - 13.3).abs() < 1e-9, "{t}");
     let sigma = 0.01094;
     let growth: Vec<(f64, f64)> = (0..50)
         .map(|i| (5.0 * i as f64, 3e-4 * (sigma * 5.0 * i as f64).exp()))
