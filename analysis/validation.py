@@ -413,7 +413,9 @@ def format_resolution(resolution):
 
 def curve_labels(curves):
     """{key: `method, resolution N`}, with ` [run id]` where that is not unique."""
-    labels = {k: f"{c.method}, resolution {format_resolution(c.resolution)}" for k, c in curves.items()}
+    labels = {
+        k: f"{c.method}, resolution {format_resolution(c.resolution)}" for k, c in curves.items()
+    }
     counts = {}
     for label in labels.values():
         counts[label] = counts.get(label, 0) + 1

@@ -208,6 +208,14 @@ pub enum Scene {
         /// A no-slip lid at `height`; default true.
         #[serde(default = "yes")]
         lid: bool,
+        /// Fit the lattice to the interface; default true. Each column of the lattice is
+        /// stretched, linearly below and above, so that the interface runs exactly midway
+        /// between two rows: the layers then have the benchmark's smooth interface, not a
+        /// staircase one row high (measured at 40 particles per height, h = 2 dx: the
+        /// staircase starts the flow at vrms 2.54e-4, the fitted lattice at 1.877e-4, against
+        /// the 1.853e-4 of linear theory). Applies to the lattice and jittered distributions.
+        #[serde(default = "yes")]
+        fitted: bool,
     },
 }
 
@@ -630,10 +638,21 @@ impl Scene {
             Scene::Hydrostatic { height, depth, .. } => fits(depth, height, "depth", "height")?,
             Scene::RayleighTaylor {
                 height, interface, ..
-            }
-            | Scene::VanKeken {
-                height, interface, ..
             } => fits(interface, height, "interface", "height")?,
+            Scene::VanKeken {
+                height,
+                interface,
+                amplitude,
+                ..
+            } => {
+                fits(interface, height, "interface", "height")?;
+                if interface - amplitude.abs() <= 0.0 || interface + amplitude.abs() >= height {
+                    return Err(format!(
+                        "scene.amplitude ({amplitude}) must keep the interface inside the \
+                         box: interface ± |amplitude| within (0, height = {height})"
+                    ));
+                }
+            }
             Scene::Layered { .. } => {}
         }
         Ok(())
@@ -847,6 +866,7 @@ impl Scene {
                 modes,
                 density_ratio,
                 lid,
+                fitted,
                 ..
             } => {
                 let k = modes as f64 * PI / width;
@@ -857,6 +877,19 @@ impl Scene {
                     ((height / dx).round() as usize).max(1),
                 );
                 let (sx, sy) = (width / nx as f64, height / ny as f64);
+                // Rows below the interface in a fitted lattice, and the column stretch that
+                // puts the row boundary `rows sy` on the interface.
+                let rows = ((interface / sy).round() as usize).clamp(1, ny.max(2) - 1);
+                let base = rows as f64 * sy;
+                let fit = move |x: Vector<2>| -> (Vector<2>, u8) {
+                    let yi = y_int(x[0]);
+                    if x[1] < base {
+                        (v(x[0], x[1] * yi / base), 0)
+                    } else {
+                        let y = yi + (x[1] - base) * (height - yi) / (height - base);
+                        (v(x[0], y), 1)
+                    }
+                };
                 let mut rng = distribution::named_rng(ctx.seed, "scene.positions");
                 let pts = match dist {
                     Distribution::Random {} => distribution::fill_rect(
@@ -871,11 +904,24 @@ impl Scene {
                     _ => distribution::fill_lattice(dist, [nx, ny], [sx, sy], &mut rng),
                 };
                 let cell = width * height / pts.len().max(1) as f64;
+                let fitted = fitted && !matches!(dist, Distribution::Random {});
                 let mut particles = Particles::default();
                 for x in pts {
-                    let kind = u8::from(x[1] > y_int(x[0]));
+                    let (x, kind, area) = if fitted {
+                        let (y, kind) = fit(x);
+                        // The stretched cell's area: sx times the column's local row height.
+                        let yi = y_int(x[0]);
+                        let stretch = if kind == 0 {
+                            yi / base
+                        } else {
+                            (height - yi) / (height - base)
+                        };
+                        (y, kind, sx * sy * stretch)
+                    } else {
+                        (x, u8::from(x[1] > y_int(x[0])), cell)
+                    };
                     let r = rest[kind as usize];
-                    particles.push(x, r * cell, r, Kind::fluid(kind));
+                    particles.push(x, r * area, r, Kind::fluid(kind));
                 }
                 let layers = ctx.walls.layers.max(1);
                 for l in 0..layers {

@@ -199,8 +199,8 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// One creeping-flow step: move with the velocity solved at the current positions
-    /// (reflected back across a free-slip plane if a particle crossed it), then solve at the
-    /// new positions.
+    /// (reflected back across a free-slip plane or a wall face if a particle crossed it),
+    /// then solve at the new positions.
     fn stokes_step<K: Kernel<D>>(&mut self, k: K) {
         let dt = self.time_step();
         let domain = self.domain;
@@ -213,6 +213,9 @@ impl<const D: usize> Simulation<D> {
                     if past {
                         x[m.axis] = 2.0 * m.at - x[m.axis];
                     }
+                }
+                if let Some(solver) = &self.stokes {
+                    x = solver.confine(x);
                 }
                 p.pos[i] = domain.wrap(x);
             }

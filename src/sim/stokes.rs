@@ -33,6 +33,19 @@
 //! (Elman, Silvester & Wathen 2005): one pair of triangular solves per iteration, the
 //! velocity updated alongside. The pressure of the previous step starts the next.
 //!
+//! Accuracy: the viscous operator's derivation assumes the kernel moments of a full,
+//! isotropic support; on a square lattice the fourth moment `Σ V F x²y²/r²` is 20 % below
+//! its isotropic 1/4 at `h = 1.3 dx` and 4 % below at `h = 2 dx`, so this solver wants
+//! `h_factor = 2`. Measured in van Keken 1a at t = 0, as the projection of the flow on linear
+//! theory's: with a constant reference density 0.80 at 1.3 dx, 0.99 at 1.6 dx, 0.97 at 2 dx;
+//! with the smoothed layer mean 1.006-1.010 at 1.6 dx and 1.001-1.010 at 2 dx (40-80
+//! particles per height). Later, at 1.6 dx, vrms dips whenever rows of the sheared lattice
+//! pass each other (a 20 % dip at t = 130-150), which it does not at 2 dx.
+//!
+//! Buoyancy: each particle weighs `(ρ_k - ρ̄(y)) g V` against the horizontally averaged
+//! density `ρ̄` at its height (see [`Stokes::layer_mean_buoyancy`]), or against a constant
+//! reference density.
+//!
 //! Boundaries: wall particles are no-slip with the velocity extrapolation of Morris et al.
 //! (1997), `v_w = -(d_w/d_i) v_i`, i.e. `v_i - v_w = β v_i` with `β = min(1 + d_w/d_i, 1.5)` and
 //! `d` the distances to the wall face; mirror planes are free-slip: every particle within
@@ -75,17 +88,23 @@ pub struct Stokes {
     /// particle has moved half the skin.
     #[serde(default = "default_skin")]
     pub skin: f64,
-    /// Boussinesq reference density (kg/m^D) subtracted from every particle's weight, so only
-    /// density differences drive the flow (right in a closed box); default none (full weight,
-    /// needed with a free surface).
+    /// Boussinesq reference density (kg/m^D) subtracted from every particle's weight when
+    /// `layer_mean_buoyancy` is false, so only density differences drive the flow (right in
+    /// a closed box); default none (0, the full weight, needed with a free surface).
     #[serde(default)]
     pub reference_density: Option<f64>,
-    /// Weigh each particle against the mean density of its horizontal layer (bins one
-    /// spacing high) instead of `reference_density`; default true. A horizontally uniform
-    /// layering drives no flow, only a hydrostatic pressure, so this changes the pressure,
-    /// not the flow, of the continuous problem; discretely it spares the pressure gradient
-    /// the hydrostatic background it represents poorly (measured: with the full weight the
-    /// van Keken box at rest reaches vrms 0.3 instead of 3e-4).
+    /// Weigh each particle against the horizontally averaged density at its height,
+    /// smoothed over the kernel support (see [`layer_mean`]), instead of
+    /// `reference_density`; default true. A weight that depends on height only drives no
+    /// flow, only a hydrostatic pressure, so this changes the pressure, not the flow, of the
+    /// continuous problem (in a closed box); discretely it spares the pressure gradient a
+    /// hydrostatic load it balances poorly. Measured in van Keken 1a at t = 0 (mode
+    /// coefficient: the flow's projection on linear theory's): the full weight drives a
+    /// spurious vrms of 0.013, 70 times the true flow; a constant reference of 1005 gives
+    /// 1.04 with a 20 % residual; bins one spacing high, without smoothing, 0.95-1.27
+    /// depending on resolution; the smoothed mean 1.0007-1.010 with a 4-8 % residual.
+    /// With a free surface the surface's relief drives flow, which this would remove: set it
+    /// false and `reference_density = 0` there.
     #[serde(default = "yes")]
     pub layer_mean_buoyancy: bool,
 }
@@ -230,6 +249,8 @@ pub struct Solver<const D: usize> {
     viscosity: Vec<f64>,
     /// The container's edges: the wall faces of the no-slip extrapolation.
     faces: Vec<Face>,
+    /// The container, to keep fluid particles inside.
+    container: Walls<D>,
     start: Vec<usize>,
     pairs: Vec<Pair>,
     built_at: Vec<Vector<D>>,
@@ -252,6 +273,7 @@ impl<const D: usize> Solver<D> {
             params,
             viscosity,
             faces: faces(walls),
+            container: walls.clone(),
             start: Vec::new(),
             pairs: Vec::new(),
             built_at: Vec::new(),
@@ -261,6 +283,24 @@ impl<const D: usize> Solver<D> {
             pattern: None,
             stats: SolveStats::default(),
         }
+    }
+
+    /// `x` if it lies inside the container, else its mirror image across the nearest wall
+    /// face. An advected particle can creep through a no-slip wall, whose extrapolated
+    /// velocities hold the fluid's tangential motion but exert no force against a particle
+    /// approaching it (measured at 60 particles per height, h = 2 dx: 34 of 3,300 particles
+    /// crossed the floor or lid by t = 240 in van Keken 1a); the wall returns it, as a mirror plane
+    /// returns a particle that crossed it.
+    pub fn confine(&self, x: Vector<D>) -> Vector<D> {
+        if self.faces.is_empty() || self.container.contains(x) {
+            return x;
+        }
+        let nearest = self
+            .faces
+            .iter()
+            .min_by(|a, b| a.distance(x).total_cmp(&b.distance(x)))
+            .expect("faces are not empty");
+        nearest.reflect(x)
     }
 
     /// Radius the neighbour grid must cover for a kernel of support `support`.
@@ -526,30 +566,25 @@ impl<const D: usize> Solver<D> {
         // Body forces.
         let mut force = vec![0.0; n];
         let reference = self.params.reference_density.unwrap_or(0.0);
-        let up = ctx.gravity.norm();
-        let layer = |x: Vector<D>| -> i64 {
-            if up > 0.0 {
-                (-(x.dot(ctx.gravity)) / up / ctx.spacing).floor() as i64
-            } else {
-                0
-            }
+        let heights: Vec<f64> = self
+            .particle_of
+            .iter()
+            .map(|&i| height_along(ctx.gravity, p.pos[i as usize]))
+            .collect();
+        let densities: Vec<f64> = self
+            .particle_of
+            .iter()
+            .map(|&i| ctx.rest_density[p.kind[i as usize].index()])
+            .collect();
+        let vol_f: Vec<f64> = self.particle_of.iter().map(|&i| vol[i as usize]).collect();
+        let background: Vec<f64> = if self.params.layer_mean_buoyancy {
+            layer_mean(&heights, &densities, &vol_f, ctx.h, reference)
+        } else {
+            vec![reference; nf]
         };
-        let mut layers: std::collections::BTreeMap<i64, (f64, f64)> = Default::default();
-        if self.params.layer_mean_buoyancy {
-            for &i in &self.particle_of {
-                let i = i as usize;
-                let e = layers.entry(layer(p.pos[i])).or_insert((0.0, 0.0));
-                e.0 += ctx.rest_density[p.kind[i].index()] * vol[i];
-                e.1 += vol[i];
-            }
-        }
         for a in 0..nf {
             let i = self.particle_of[a] as usize;
-            let background = match layers.get(&layer(p.pos[i])) {
-                Some(&(m, v)) => m / v,
-                None => reference,
-            };
-            let w = (ctx.rest_density[p.kind[i].index()] - background) * vol[i];
+            let w = (densities[a] - background[a]) * vol[i];
             for c in 0..D {
                 force[a * D + c] = w * ctx.gravity[c];
             }
@@ -578,7 +613,6 @@ impl<const D: usize> Solver<D> {
                 row
             })
             .collect();
-        let vol_f: Vec<f64> = self.particle_of.iter().map(|&i| vol[i as usize]).collect();
         let mu_f: Vec<f64> = self
             .particle_of
             .iter()
@@ -764,6 +798,20 @@ impl Face {
         let (ex, ey) = (px - t * dx, py - t * dy);
         (ex * ex + ey * ey).sqrt()
     }
+
+    /// The mirror image of `x` across the face's line (first two coordinates).
+    fn reflect<const D: usize>(&self, mut x: Vector<D>) -> Vector<D> {
+        let (dx, dy) = (self.b[0] - self.a[0], self.b[1] - self.a[1]);
+        let l = (dx * dx + dy * dy).sqrt();
+        if l == 0.0 {
+            return x;
+        }
+        let (nx, ny) = (-dy / l, dx / l);
+        let d = (x[0] - self.a[0]) * nx + (x[1] - self.a[1]) * ny;
+        x[0] -= 2.0 * d * nx;
+        x[1] -= 2.0 * d * ny;
+        x
+    }
 }
 
 fn faces<const D: usize>(walls: &Walls<D>) -> Vec<Face> {
@@ -777,6 +825,77 @@ fn faces<const D: usize>(walls: &Walls<D>) -> Vec<Face> {
             Face {
                 a: [a[0], a[1]],
                 b: [b[0], b[1]],
+            }
+        })
+        .collect()
+}
+
+/// Height of `x` against gravity (`-x·ĝ`; 0 without gravity).
+fn height_along<const D: usize>(gravity: Vector<D>, x: Vector<D>) -> f64 {
+    let g = gravity.norm();
+    if g > 0.0 {
+        -x.dot(gravity) / g
+    } else {
+        0.0
+    }
+}
+
+/// The horizontally averaged density at each particle's height: the volume-weighted mean
+/// `ρ̄(y) = Σ_j ρ_j V_j w(y - y_j) / Σ_j V_j w(y - y_j)` over all fluid particles, with `w`
+/// the 1-D Wendland C2 kernel of support `2h`, evaluated on bins a quarter of `h` high. A
+/// function of height only, so its weight is balanced by a hydrostatic pressure and drives
+/// no flow; smooth, so the discrete pressure gradient balances it closely. A bin with no
+/// fluid within reach (not possible in a connected fluid) falls back to `fallback`.
+fn layer_mean(heights: &[f64], density: &[f64], vol: &[f64], h: f64, fallback: f64) -> Vec<f64> {
+    let lo = heights.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = heights.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !(hi >= lo) {
+        return Vec::new();
+    }
+    let bin = 0.25 * h;
+    let nb = ((hi - lo) / bin).floor() as usize + 1;
+    let (mut m, mut v) = (vec![0.0; nb], vec![0.0; nb]);
+    for ((&y, &r), &vi) in heights.iter().zip(density).zip(vol) {
+        let b = (((y - lo) / bin).floor() as usize).min(nb - 1);
+        m[b] += r * vi;
+        v[b] += vi;
+    }
+    let reach = (2.0 * h / bin).ceil() as usize;
+    let kernel = |d: f64| {
+        let q = (d / (2.0 * h)).abs();
+        if q >= 1.0 {
+            0.0
+        } else {
+            (1.0 - q).powi(3) * (1.0 + 3.0 * q)
+        }
+    };
+    let smooth: Vec<f64> = (0..nb)
+        .map(|b| {
+            let yb = lo + (b as f64 + 0.5) * bin;
+            let (mut sm, mut sv) = (0.0, 0.0);
+            for c in b.saturating_sub(reach)..(b + reach + 1).min(nb) {
+                let w = kernel(lo + (c as f64 + 0.5) * bin - yb);
+                sm += w * m[c];
+                sv += w * v[c];
+            }
+            if sv > 0.0 {
+                sm / sv
+            } else {
+                fallback
+            }
+        })
+        .collect();
+    heights
+        .iter()
+        .map(|&y| {
+            // Linear interpolation between bin centres.
+            let t = ((y - lo) / bin - 0.5).clamp(0.0, (nb - 1) as f64);
+            let b = (t.floor() as usize).min(nb.saturating_sub(2));
+            let f = t - b as f64;
+            if nb == 1 {
+                smooth[0]
+            } else {
+                smooth[b] * (1.0 - f) + smooth[b + 1] * f
             }
         })
         .collect()

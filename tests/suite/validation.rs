@@ -195,6 +195,7 @@ fn quick_validation_meets_its_bounds_and_converges() {
         "dam_break",
         "rayleigh_taylor",
         "conservation",
+        "van_keken",
     ] {
         assert!(
             t.rows.iter().any(|r| r[0] == case),
@@ -247,6 +248,18 @@ fn quick_validation_meets_its_bounds_and_converges() {
             rows.iter().any(|r| !r[reference].is_empty()),
             "{case}: reference points in comparison.csv"
         );
+    }
+    // van Keken et al. 1997 case 1a, the quick target: the first vrms peak, its time
+    // and the initial growth rate each within 20 % at the finest quick resolution (measured
+    // at 40 per height: -1.8 %, +5.5 %, +9.3 %); 1b and 1c complete.
+    for variant in ["1a", "1b", "1c"] {
+        let s = t.series("van_keken", variant, "vrms_peak");
+        assert_eq!(s.len(), 2, "van_keken/{variant}: {s:?} {stderr}");
+    }
+    for column in ["vrms_peak_error", "t_peak_error", "growth_rate_error"] {
+        let s = t.series("van_keken", "1a", column);
+        let fine = s.last().expect("two resolutions").1;
+        assert!(fine.abs() < 0.2, "van_keken/1a {column}: {s:?}");
     }
     assert!(out.join("analysis/validation.md").is_file());
     assert!(out.join("analysis/convergence_dam_break.svg").is_file());
