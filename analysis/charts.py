@@ -264,22 +264,33 @@ def categorical_axis(ax, which, values, key):
     return {value: position for position, value in enumerate(order)}
 
 
-def stability_map(exp, spec):
-    """Stable vs unstable over the first two swept keys (or spec.x, spec.y)."""
-    check_summary_columns(exp, spec, ("x", "y"))
+def map_axes(exp, spec):
+    """(fig, axes, keys, positions) of a map over two swept keys (spec.x and spec.y, else the
+    first swept keys), with categorical axes; None when there are not two keys or no runs."""
     keys = [spec.x, spec.y]
     defaults = [k for k in exp.swept_keys if k not in keys]
     keys = [k if k else defaults.pop(0) if defaults else None for k in keys]
     if None in keys or not exp.runs:
-        return []
+        return None
     fig, axes = plotting.new_figure(width=6.5, height=4.5)
     ax = axes[0]
     ax.grid(False)
-    cells = aggregate_cells(exp, keys[0], keys[1])
     positions = (
         categorical_axis(ax, "x", exp.column_values(keys[0]), keys[0]),
         categorical_axis(ax, "y", exp.column_values(keys[1]), keys[1]),
     )
+    return fig, axes, keys, positions
+
+
+def stability_map(exp, spec):
+    """Stable vs unstable over the first two swept keys (or spec.x, spec.y)."""
+    check_summary_columns(exp, spec, ("x", "y"))
+    layout = map_axes(exp, spec)
+    if layout is None:
+        return []
+    fig, axes, keys, positions = layout
+    ax = axes[0]
+    cells = aggregate_cells(exp, keys[0], keys[1])
     scatter_cells(fig, ax, exp, cells, positions)
     annotate_cells(ax, cells, positions)
     title = spec.title or f"{exp.name}: stability map"
@@ -290,6 +301,70 @@ def stability_map(exp, spec):
         caption += f", aggregated over {', '.join(others)}"
         caption += " (any unstable => unstable, earliest failure time)"
     return [Chart(spec.name or "stability_map", title, caption + ".", fig)]
+
+
+def regime_map(exp, spec):
+    """A summary column (spec.value) over the first two swept keys (or spec.x, spec.y).
+
+    Each cell is coloured by the mean of the value over the completed runs of the cell and
+    labelled with it; cells without a completed run are drawn with their status marker.
+    """
+    if not spec.value:
+        raise AnalysisError(f"{spec_location(exp, spec)}: a regime_map needs key 'value'")
+    check_summary_columns(exp, spec, ("x", "y", "value"))
+    layout = map_axes(exp, spec)
+    if layout is None:
+        return []
+    fig, axes, keys, positions = layout
+    ax = axes[0]
+    values, others = {}, {}
+    for run in exp.runs:
+        key = (run.row.get(keys[0]), run.row.get(keys[1]))
+        v = run.number(spec.value)
+        if run.status == "completed" and math.isfinite(v):
+            values.setdefault(key, []).append(v)
+        else:
+            others.setdefault(key, run.status)
+    cells = {k: sum(v) / len(v) for k, v in values.items()}
+    if cells:
+        xs = [positions[0][k[0]] for k in cells]
+        ys = [positions[1][k[1]] for k in cells]
+        points = ax.scatter(
+            xs, ys, c=list(cells.values()), cmap="viridis", s=900, marker="s", edgecolors="black"
+        )
+        fig.colorbar(points, ax=ax, label=axis_label(spec.value))
+        tag(points, spec.value)
+        middle = float(np.mean(list(cells.values())))
+        for v, x, y in zip(cells.values(), xs, ys, strict=True):
+            ax.annotate(
+                format_value(round(v, 2)),
+                (x, y),
+                ha="center",
+                va="center",
+                fontsize="small",
+                color="white" if v < middle else "black",
+            )
+    for status in sphdata.STATUSES:
+        keys_here = [k for k, s in others.items() if s == status and k not in cells]
+        if keys_here:
+            points = ax.scatter(
+                [positions[0][k[0]] for k in keys_here],
+                [positions[1][k[1]] for k in keys_here],
+                marker=STATUS_MARKERS[status],
+                s=320,
+                color="lightgrey",
+                edgecolors="black",
+            )
+            tag(points, status)
+    title = spec.title or f"{exp.name}: {pretty(spec.value)}"
+    plotting.finish(fig, axes, title, below=True)
+    caption = (
+        f"{sentence(pretty(spec.value))} of each combination of {pretty(keys[0])} and "
+        f"{pretty(keys[1])}, the mean over its completed runs; runs that did not complete are "
+        "marked with their status."
+    )
+    stem = spec.name or f"regime_map_{spec.value}"
+    return [Chart(stem, title, caption, fig)]
 
 
 # ---------------------------------------------------------------- speed / accuracy
@@ -578,6 +653,7 @@ BUILDERS = {
     "growth": growth,
     "particle_count": particle_count,
     "scatter": scatter,
+    "regime_map": regime_map,
 }
 DEFAULT_KINDS = ("stability_map", "speed_accuracy", "growth", "particle_count")
 

@@ -43,6 +43,14 @@ DIAGNOSTIC_COLUMNS = (
     "column_height",
     "pressure_rms_error",
     "bottom_pressure_error",
+    "vrms",
+    "solver_iterations",
+    "solver_seconds",
+    "divergence_error",
+    "surface_height",
+    "surface_diapirs",
+    "diapir_spacing",
+    "buried_fraction",
 )
 # Diagnostics columns without which a diagnostics.csv is rejected.
 REQUIRED_DIAGNOSTICS = ("step", "time")
@@ -70,6 +78,9 @@ SUMMARY_FIXED_COLUMNS = (
     "time_to_lid",
     "atwood",
 )
+# Columns of summary.csv after the fixed ones, read as numbers when present (older files and
+# other tools' files may lack them).
+SUMMARY_OPTIONAL_COLUMNS = ("surface_diapirs", "diapir_spacing", "buried_fraction")
 SUMMARY_TEXT_COLUMNS = ("run_id", "scene", "method", "status", "failure_reason", "quick")
 SUMMARY_NUMERIC_COLUMNS = tuple(c for c in SUMMARY_FIXED_COLUMNS if c not in SUMMARY_TEXT_COLUMNS)
 STATUSES = ("completed", "unstable", "interrupted", "error")
@@ -112,6 +123,14 @@ UNITS = {
     "growth_rate": "1/s",
     "time_to_lid": "s",
     "atwood": "dimensionless",
+    "vrms": "m/s",
+    "solver_iterations": "count",
+    "solver_seconds": "s",
+    "divergence_error": "relative",
+    "surface_height": "m",
+    "surface_diapirs": "count",
+    "diapir_spacing": "m",
+    "buried_fraction": "fraction",
 }
 
 # Names for axis labels and titles where the column name reads poorly.
@@ -133,8 +152,9 @@ CHART_KINDS = (
     "growth",
     "particle_count",
     "scatter",
+    "regime_map",
 )
-CHART_KEYS = ("kind", "x", "y", "group", "title", "name")
+CHART_KEYS = ("kind", "x", "y", "group", "title", "name", "value")
 
 
 class AnalysisError(Exception):
@@ -157,6 +177,7 @@ class ChartSpec:
     group: str | None = None
     title: str | None = None
     name: str | None = None
+    value: str | None = None
 
 
 @dataclass
@@ -307,7 +328,8 @@ def parse_summary_row(path, index, cells, swept_keys):
     row = {column: cells[column].strip() for column in SUMMARY_TEXT_COLUMNS}
     for column in swept_keys:
         row[column] = parse_value(cells[column])
-    for column in SUMMARY_NUMERIC_COLUMNS:
+    optional = [c for c in SUMMARY_OPTIONAL_COLUMNS if c in cells]
+    for column in SUMMARY_NUMERIC_COLUMNS + tuple(optional):
         try:
             row[column] = parse_number(cells[column])
         except ValueError:

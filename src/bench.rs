@@ -18,8 +18,15 @@
 //!   front against Martin & Moyce (1952) at their points up to the time reached (as
 //!   `sphlab validate` measures it).
 //!
-//! The `case` column names which of these a row belongs to: `scaling`, `search`, `recording`
-//! or `standard`.
+//! - `stokes`: the creeping-flow integrator on van Keken et al. (1997) case 1a
+//!   (`experiments/validation/van_keken.toml`, h = 2 dx) at 20, 40 and 60 particles per height
+//!   (20 and 30 with `--quick`), on 2 threads, 10 steps after the first solve: the solver's
+//!   wall time and pressure iterations per step, its unknowns and stored matrix entries against
+//!   N, and as its accuracy `vrms0_error`, the first solve's vrms against linear theory's
+//!   1.853027e-4 (`analysis/van_keken_linear.py`).
+//!
+//! The `case` column names which of these a row belongs to: `scaling`, `search`, `recording`,
+//! `standard` or `stokes`.
 //!
 //! Each case warms up, then times a fixed number of steps. Figures depend on the machine and
 //! its load: compare rows of one run, not across runs.
@@ -37,7 +44,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Columns of the benchmark CSV.
-pub const COLUMNS: [&str; 16] = [
+pub const COLUMNS: [&str; 21] = [
     "scene",
     "method",
     "dim",
@@ -54,6 +61,11 @@ pub const COLUMNS: [&str; 16] = [
     "sim_seconds_per_hour",
     "case",
     "front_rms_error",
+    "solver_seconds_per_step",
+    "solver_iterations_per_step",
+    "solver_unknowns",
+    "solver_nonzeros",
+    "vrms0_error",
 ];
 
 /// One measured row.
@@ -79,11 +91,31 @@ pub struct Row {
     pub recording: bool,
     /// Simulated seconds per wall hour at the measured rate.
     pub sim_seconds_per_hour: f64,
-    /// Which case: `scaling`, `search`, `recording` or `standard`.
+    /// Which case: `scaling`, `search`, `recording`, `standard` or `stokes`.
     pub case: &'static str,
     /// Surge front against Martin & Moyce (standard case only).
     pub front_rms_error: Option<f64>,
+    /// The creeping-flow solver's cost and accuracy (stokes case only).
+    pub stokes: Option<StokesCost>,
 }
+
+/// What a `stokes` row adds.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StokesCost {
+    /// Assembly, factorisation and solves per step (s).
+    pub seconds_per_step: f64,
+    /// Pressure iterations per step.
+    pub iterations_per_step: f64,
+    /// Velocity unknowns.
+    pub unknowns: usize,
+    /// Stored entries of the matrix's lower triangle.
+    pub nonzeros: usize,
+    /// Relative error of the first solve's vrms against linear theory.
+    pub vrms0_error: f64,
+}
+
+/// vrms of van Keken case 1a at t = 0 by linear theory (`analysis/van_keken_linear.py`).
+const VRMS_LINEAR: f64 = 1.853027e-4;
 
 const WCSPH: &str = r#"
 kernel = "wendland_c2"
@@ -225,6 +257,7 @@ fn time_steps(
             sim_seconds_per_hour: (s.sim.time - t0) / wall.max(1e-12) * 3600.0,
             case: "scaling",
             front_rms_error: None,
+            stokes: None,
         }
     })
 }
@@ -282,6 +315,68 @@ fn standard(spacing: f64, end: f64) -> Row {
             },
             case: "standard",
             front_rms_error: rms_relative_error(&front, &reference, 3.0, 0.0).filter(|_| !failed),
+            stokes: None,
+        }
+    })
+}
+
+/// The van Keken 1a box at `per_height` particles per height with the creeping-flow
+/// integrator on 2 threads: 10 steps after the first solve.
+fn stokes(per_height: usize) -> Row {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("thread pool");
+    pool.install(|| {
+        let spacing = 1.0 / per_height as f64;
+        let scene: Scene = toml::from_str(&format!("kind = \"van_keken\"\nspacing = {spacing}"))
+            .expect("scene parses");
+        let m = method(
+            "integrator = \"stokes\"\nh_factor = 2.0\n\
+             time_step = { cfl = { courant = 0.2, max_dt = 2.0 } }",
+        );
+        let physics: Physics =
+            toml::from_str("gravity = [0.0, -10.0]\nrest_density = 1000.0\nviscosity = 0.1")
+                .expect("physics parses");
+        let mut s = setup::build(&scene, &m, &physics, &Limits::default(), 1);
+        let vrms0 = crate::diagnostics::measure(&s.sim, &s.probe).vrms;
+        let steps = 10;
+        let (mut solver_s, mut iterations, mut wall) = (0.0, 0.0, 0.0);
+        let mut taken: u32 = 0;
+        for _ in 0..steps {
+            let start = Instant::now();
+            let failed = s.sim.advance().is_err();
+            wall += start.elapsed().as_secs_f64();
+            if failed {
+                break;
+            }
+            taken += 1;
+            let st = s.sim.stokes.as_ref().expect("the stokes integrator").stats;
+            solver_s += st.assemble_s + st.factor_s + st.solve_s;
+            iterations += f64::from(st.iterations);
+        }
+        let st = s.sim.stokes.as_ref().expect("the stokes integrator").stats;
+        let per = |x: f64| x / f64::from(taken.max(1));
+        Row {
+            method: "stokes".into(),
+            n_particles: s.sim.particles.len(),
+            n_fluid: s.n_fluid,
+            threads: 2,
+            steps: u64::from(taken),
+            wall_s: wall,
+            mean_neighbours: s.sim.mean_neighbours(),
+            rss_mb: rss_mb(),
+            recording: false,
+            sim_seconds_per_hour: s.sim.time / wall.max(1e-12) * 3600.0,
+            case: "stokes",
+            front_rms_error: None,
+            stokes: Some(StokesCost {
+                seconds_per_step: per(solver_s),
+                iterations_per_step: per(iterations),
+                unknowns: st.unknowns,
+                nonzeros: st.nonzeros,
+                vrms0_error: vrms0 / VRMS_LINEAR - 1.0,
+            }),
         }
     })
 }
@@ -338,6 +433,7 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
             sim_seconds_per_hour: 0.0,
             case: "search",
             front_rms_error: None,
+            stokes: None,
         };
         [row("all_pairs", brute), row("cell_grid", cells)]
     })
@@ -395,6 +491,11 @@ pub fn run(out: &Path, quick: bool) -> std::io::Result<Vec<Row>> {
     let _ = std::fs::remove_file(&tmp);
     rows.push(standard(if quick { 0.04 } else { 0.01 }, 0.3));
     eprintln!("bench: standard dam break done");
+    let per_height: &[usize] = if quick { &[20, 30] } else { &[20, 40, 60] };
+    for &n in per_height {
+        rows.push(stokes(n));
+        eprintln!("bench: stokes {n} per height done");
+    }
     write(out, &rows)?;
     Ok(rows)
 }
@@ -407,7 +508,7 @@ fn write(out: &Path, rows: &[Row]) -> std::io::Result<()> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     writeln!(
         f,
-        "# sphlab bench: {} cores, {}; 2-D dam break (column 1 m x 2 m, tank 4 m)",
+        "# sphlab bench: {} cores, {}; 2-D dam break (column 1 m x 2 m, tank 4 m); stokes: van Keken 1a",
         cores,
         cpu_model()
     )?;
@@ -415,8 +516,15 @@ fn write(out: &Path, rows: &[Row]) -> std::io::Result<()> {
     w.write_record(COLUMNS)?;
     for r in rows {
         let ps = r.n_fluid as f64 * r.steps as f64 / r.wall_s.max(1e-12);
+        let c = r.stokes;
+        let cost = |f: fn(&StokesCost) -> String| c.as_ref().map(f).unwrap_or_default();
         w.write_record([
-            "dam_break".to_string(),
+            if c.is_some() {
+                "van_keken"
+            } else {
+                "dam_break"
+            }
+            .to_string(),
             r.method.clone(),
             "2".into(),
             r.n_particles.to_string(),
@@ -434,6 +542,11 @@ fn write(out: &Path, rows: &[Row]) -> std::io::Result<()> {
             r.front_rms_error
                 .map(|e| format!("{e:.4}"))
                 .unwrap_or_default(),
+            cost(|c| format!("{:.6}", c.seconds_per_step)),
+            cost(|c| format!("{:.2}", c.iterations_per_step)),
+            cost(|c| c.unknowns.to_string()),
+            cost(|c| c.nonzeros.to_string()),
+            cost(|c| format!("{:.4}", c.vrms0_error)),
         ])?;
     }
     w.flush()

@@ -38,6 +38,14 @@
 //!   iteration),
 //!   `solver_unknowns`, `solver_nonzeros` (lower triangle of the matrix), `symbolic_reused`
 //!   (1 when the step reused the symbolic factorisation).
+//! - down-building only (`scene.kind = "downbuilding"`), in vertical columns of width `bin`
+//!   (one spacing) across the box: `surface_height`, the mean over columns of the highest
+//!   fluid particle plus half a spacing; `surface_diapirs`, the number of exposures, runs of
+//!   neighbouring columns whose highest particle is salt (a diapir that reaches the
+//!   surface; Fernandez & Kaus 2015); `diapir_spacing`, the mean distance between the
+//!   centres of neighbouring exposures (empty with fewer than two); `buried_fraction`, the
+//!   fraction of the salt particles below the highest sediment particle of their column (1
+//!   when a continuous cover buries all the salt).
 
 use crate::scene::Probe;
 use crate::sim::step::Simulation;
@@ -95,6 +103,14 @@ pub struct Diagnostics {
     pub vrms: f64,
     /// Statistics of the creeping-flow solve of the step.
     pub solver: Option<crate::sim::stokes::SolveStats>,
+    /// Salt exposures at the surface (down-building).
+    pub surface_diapirs: Option<f64>,
+    /// Mean distance between neighbouring exposures (m).
+    pub diapir_spacing: Option<f64>,
+    /// Fraction of the salt with sediment above it.
+    pub buried_fraction: Option<f64>,
+    /// Mean height of the fluid's top surface (m).
+    pub surface_height: Option<f64>,
 }
 
 impl Diagnostics {
@@ -134,6 +150,10 @@ impl Diagnostics {
             "solver_unknowns" => self.solver?.unknowns as f64,
             "solver_nonzeros" => self.solver?.nonzeros as f64,
             "symbolic_reused" => f64::from(u8::from(self.solver?.symbolic_reused)),
+            "surface_diapirs" => return self.surface_diapirs,
+            "diapir_spacing" => return self.diapir_spacing,
+            "buried_fraction" => return self.buried_fraction,
+            "surface_height" => return self.surface_height,
             _ => return None,
         })
     }
@@ -191,6 +211,10 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
     match *probe {
         Probe::None => {}
         Probe::Interface { y0, bin, width, .. } => interface(sim, y0, bin, width, &mut d),
+        Probe::Surface { y0, bin, width, .. } => {
+            interface(sim, y0, bin, width, &mut d);
+            surface(sim, bin, width, &mut d);
+        }
         Probe::DamBreak { .. } => {
             let dx = sim.params.spacing;
             let (mut front, mut column) = (0.0f64, 0.0f64);
@@ -271,4 +295,61 @@ fn interface(sim: &Simulation<2>, y0: f64, bin: f64, width: f64, d: &mut Diagnos
         d.spike_height = Some(spike);
     }
     d.overturn = Some(wrong as f64 / n.max(1) as f64);
+}
+
+fn surface(sim: &Simulation<2>, bin: f64, width: f64, d: &mut Diagnostics) {
+    let p = &sim.particles;
+    let nbins = ((width / bin).round() as usize).max(1);
+    let column = |x: f64| (((x / bin).floor().max(0.0)) as usize).min(nbins - 1);
+    // Per column: the highest particle and its type, and the highest sediment particle.
+    let mut top = vec![(f64::NEG_INFINITY, 0usize); nbins];
+    let mut cover = vec![f64::NEG_INFINITY; nbins];
+    for i in 0..p.len() {
+        let k = p.kind[i];
+        if !k.is_fluid() {
+            continue;
+        }
+        let (c, y) = (column(p.pos[i][0]), p.pos[i][1]);
+        if y > top[c].0 {
+            top[c] = (y, k.index());
+        }
+        if k.index() != 0 {
+            cover[c] = cover[c].max(y);
+        }
+    }
+    let filled: Vec<f64> = top.iter().map(|t| t.0).filter(|y| y.is_finite()).collect();
+    if !filled.is_empty() {
+        let half = 0.5 * sim.params.spacing;
+        d.surface_height = Some(filled.iter().sum::<f64>() / filled.len() as f64 + half);
+    }
+    let mut centres = Vec::new();
+    let mut start = None;
+    let salt_on_top = top.iter().map(|t| t.0.is_finite() && t.1 == 0);
+    for (c, exposed) in salt_on_top.chain(std::iter::once(false)).enumerate() {
+        match (exposed, start) {
+            (true, None) => start = Some(c),
+            (false, Some(s)) => {
+                centres.push(0.5 * (s + c) as f64 * bin);
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    d.surface_diapirs = Some(centres.len() as f64);
+    if centres.len() >= 2 {
+        d.diapir_spacing =
+            Some((centres[centres.len() - 1] - centres[0]) / (centres.len() - 1) as f64);
+    }
+    let (mut salt, mut buried) = (0usize, 0usize);
+    for i in 0..p.len() {
+        if p.kind[i].is_fluid() && p.kind[i].index() == 0 {
+            salt += 1;
+            if p.pos[i][1] < cover[column(p.pos[i][0])] {
+                buried += 1;
+            }
+        }
+    }
+    if salt > 0 {
+        d.buried_fraction = Some(buried as f64 / salt as f64);
+    }
 }

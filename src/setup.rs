@@ -63,6 +63,7 @@ pub fn build(
         rest_density,
         probe,
         mirrors,
+        sedimentation,
     } = scene.build(&ctx);
     let lj = match method.boundary {
         Boundary::Liu2003 {
@@ -95,6 +96,7 @@ pub fn build(
         eos,
         lj,
         mirrors,
+        sedimentation,
     };
     let n_fluid = particles.n_fluid();
     let sim = Simulation::new(

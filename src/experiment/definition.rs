@@ -126,8 +126,8 @@ impl Default for OutputSection {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Chart {
-    /// `timeseries`, `stability_map`, `speed_accuracy`, `growth`, `particle_count` or
-    /// `scatter`.
+    /// `timeseries`, `stability_map`, `speed_accuracy`, `growth`, `particle_count`,
+    /// `scatter` or `regime_map`.
     pub kind: ChartKind,
     /// Column for the x axis.
     #[serde(default)]
@@ -144,6 +144,9 @@ pub struct Chart {
     /// File stem.
     #[serde(default)]
     pub name: Option<String>,
+    /// Summary column that colours the cells of a `regime_map`.
+    #[serde(default)]
+    pub value: Option<String>,
 }
 
 /// Chart kinds of `[[analysis.chart]]`.
@@ -162,6 +165,8 @@ pub enum ChartKind {
     ParticleCount,
     /// Any summary column against another.
     Scatter,
+    /// A summary column (`value`) over two swept parameters: regimes.
+    RegimeMap,
 }
 
 /// `[analysis]`.
@@ -204,12 +209,17 @@ impl RunConfig {
         self.scene
             .check_support(self.method.kernel.support_factor() * h)?;
         let stokes = self.method.integrator == crate::sim::method::Integrator::Stokes;
-        if matches!(self.scene, crate::scene::Scene::VanKeken { .. }) && !stokes {
-            return Err(
-                "scene.kind = \"van_keken\" has free-slip sides, which only \
-                 method.integrator = \"stokes\" models"
-                    .into(),
-            );
+        use crate::scene::Scene;
+        if matches!(
+            self.scene,
+            Scene::VanKeken { .. } | Scene::Downbuilding { .. }
+        ) && !stokes
+        {
+            return Err(format!(
+                "scene.kind = \"{}\" has free-slip sides, which only \
+                 method.integrator = \"stokes\" models",
+                self.scene.tag()
+            ));
         }
         if stokes && !(self.physics.viscosity > 0.0) {
             return Err(format!(

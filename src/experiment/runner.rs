@@ -67,7 +67,7 @@ impl Status {
 }
 
 /// Columns of `summary.csv` after `run_id` and the swept keys.
-pub const SUMMARY_COLUMNS: [&str; 20] = [
+pub const SUMMARY_COLUMNS: [&str; 23] = [
     "scene",
     "method",
     "n_particles",
@@ -88,6 +88,9 @@ pub const SUMMARY_COLUMNS: [&str; 20] = [
     "growth_rate",
     "time_to_lid",
     "atwood",
+    "surface_diapirs",
+    "diapir_spacing",
+    "buried_fraction",
 ];
 
 /// The outcome of one run: its summary values by column.
@@ -447,7 +450,7 @@ fn simulate(
         0.0
     };
     let (growth_rate, time_to_lid, atwood) = match setup.probe {
-        Probe::Interface { y0, top, .. } => {
+        Probe::Interface { y0, top, .. } | Probe::Surface { y0, top, .. } => {
             let rho = &sim.params.rest_density;
             let atwood = (rho[1] - rho[0]) / (rho[1] + rho[0]);
             let (rate, lid) = fit_growth(&growth, y0, top, sim.params.spacing);
@@ -484,6 +487,9 @@ fn simulate(
         opt(growth_rate),
         opt(time_to_lid),
         opt(atwood),
+        opt(last.surface_diapirs),
+        opt(last.diapir_spacing),
+        opt(last.buried_fraction),
     ];
     Ok(Outcome {
         id: spec.id.clone(),
@@ -495,7 +501,9 @@ fn simulate(
 /// True when diagnostic `name` is defined for the scene's probe.
 fn applies(name: &str, probe: &Probe) -> bool {
     match name {
-        "interface_height" | "interface_max" => matches!(probe, Probe::Interface { .. }),
+        "interface_height" | "interface_max" => {
+            matches!(probe, Probe::Interface { .. } | Probe::Surface { .. })
+        }
         "front" => matches!(probe, Probe::DamBreak { .. }),
         "bottom_pressure_error" => matches!(probe, Probe::Hydrostatic { .. }),
         _ => true,

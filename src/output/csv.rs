@@ -7,7 +7,7 @@ use std::io::BufWriter;
 use std::path::Path;
 
 /// Diagnostics columns, in order: the contract of `diagnostics.csv`.
-pub const DIAGNOSTICS_COLUMNS: [&str; 31] = [
+pub const DIAGNOSTICS_COLUMNS: [&str; 35] = [
     "step",
     "time",
     "dt",
@@ -39,6 +39,10 @@ pub const DIAGNOSTICS_COLUMNS: [&str; 31] = [
     "solver_unknowns",
     "solver_nonzeros",
     "symbolic_reused",
+    "surface_height",
+    "surface_diapirs",
+    "diapir_spacing",
+    "buried_fraction",
 ];
 
 /// Writes `diagnostics.csv`.

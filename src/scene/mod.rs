@@ -8,10 +8,12 @@ pub mod walls;
 use crate::sim::domain::Domain;
 use crate::sim::eos::EquationOfState;
 use crate::sim::particles::{Kind, Particles};
+use crate::sim::sedimentation::Sedimentation;
 use crate::sim::stability::Walls;
 use crate::sim::stokes::Mirror;
 use crate::sim::vector::Vector;
 pub use distribution::Distribution;
+use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 pub use walls::WallStyle;
@@ -217,6 +219,62 @@ pub enum Scene {
         #[serde(default = "yes")]
         fitted: bool,
     },
+    /// Down-building (Fernandez & Kaus 2015; the report's §3.3-3.4): a buoyant salt layer
+    /// (fluid 0) under a thin sediment overburden (fluid 1) with a free surface, on a no-slip
+    /// floor between free-slip mirror sides; during the run sediment fills the surface up to
+    /// a level rising at `sedimentation_rate` (see `sim::sedimentation`), until the level
+    /// reaches `height`. The interface carries random noise of modes 1 to `modes`, so the
+    /// Rayleigh-Taylor instability picks its own wavelength. The lattice is fitted to the
+    /// interface as in `van_keken`. Only `integrator = "stokes"` models it.
+    Downbuilding {
+        /// Fluid particles at the start; default 4000.
+        n_particles: Option<usize>,
+        /// Particle spacing (m); overrides `n_particles`.
+        spacing: Option<f64>,
+        /// Initial distribution; default lattice.
+        #[serde(default, deserialize_with = "crate::sim::method::tag_or_table")]
+        distribution: Distribution,
+        /// Box width (m); default 3.
+        #[serde(default = "three")]
+        width: f64,
+        /// Top of the box, where the sedimentation level stops (m); default 1.
+        #[serde(default = "one")]
+        height: f64,
+        /// Salt layer thickness (m); default 0.2.
+        #[serde(default = "light")]
+        salt: f64,
+        /// Initial sediment thickness over the salt (m); default 0.05.
+        #[serde(default = "db_overburden")]
+        overburden: f64,
+        /// Largest displacement of the interface noise (m); default 0.005.
+        #[serde(default = "db_amplitude")]
+        amplitude: f64,
+        /// Half-wavelengths across the width of the noise's shortest mode; default 12.
+        #[serde(default = "db_modes")]
+        modes: u32,
+        /// Sediment over salt density ratio; default 1.1.
+        #[serde(default = "db_ratio")]
+        density_ratio: f64,
+        /// Rise of the sedimentation level (m/s); default 0 (no sedimentation).
+        #[serde(default)]
+        sedimentation_rate: f64,
+        /// Fit the lattice to the interface; default true.
+        #[serde(default = "yes")]
+        fitted: bool,
+    },
+}
+
+fn db_overburden() -> f64 {
+    0.05
+}
+fn db_amplitude() -> f64 {
+    0.005
+}
+fn db_modes() -> u32 {
+    12
+}
+fn db_ratio() -> f64 {
+    1.1
 }
 
 fn vk_width() -> f64 {
@@ -312,6 +370,18 @@ pub enum Probe {
         /// Height of the lid or top wall (m).
         top: f64,
     },
+    /// Down-building: the interface (initially at `y0`) and the sediment surface, in columns
+    /// of width `bin` (m) across `width` (m).
+    Surface {
+        /// Initial mean interface height (m).
+        y0: f64,
+        /// Column width (m).
+        bin: f64,
+        /// Domain width (m).
+        width: f64,
+        /// Top of the box, where sedimentation stops (m).
+        top: f64,
+    },
     /// Hydrostatic tank of depth `depth` (m): pressure against `ρ0 g (H - y)`.
     Hydrostatic {
         /// Water depth (m).
@@ -336,6 +406,8 @@ pub struct Built {
     pub probe: Probe,
     /// Free-slip mirror planes.
     pub mirrors: Vec<Mirror>,
+    /// Sediment deposited during the run.
+    pub sedimentation: Option<Sedimentation>,
 }
 
 /// A region of fluid: rectangle, particle type as a function of position, filter.
@@ -390,6 +462,12 @@ impl Scene {
                 spacing,
                 distribution,
                 ..
+            }
+            | Scene::Downbuilding {
+                n_particles,
+                spacing,
+                distribution,
+                ..
             } => (*n_particles, *spacing, distribution),
         }
     }
@@ -403,6 +481,7 @@ impl Scene {
             Scene::Hydrostatic { .. } => 1800,
             Scene::RayleighTaylor { .. } => 4000,
             Scene::VanKeken { .. } => 5000,
+            Scene::Downbuilding { .. } => 4000,
         }
     }
 
@@ -432,6 +511,12 @@ impl Scene {
             Scene::RayleighTaylor { width, height, .. } | Scene::VanKeken { width, height, .. } => {
                 width * height
             }
+            Scene::Downbuilding {
+                width,
+                salt,
+                overburden,
+                ..
+            } => width * (salt + overburden),
         }
     }
 
@@ -449,6 +534,9 @@ impl Scene {
             } => light_thickness + heavy_thickness,
             Scene::Hydrostatic { depth, .. } => depth,
             Scene::RayleighTaylor { height, .. } | Scene::VanKeken { height, .. } => height,
+            Scene::Downbuilding {
+                salt, overburden, ..
+            } => salt + overburden,
         }
     }
 
@@ -462,6 +550,7 @@ impl Scene {
             Scene::Hydrostatic { .. } => "hydrostatic",
             Scene::RayleighTaylor { .. } => "rayleigh_taylor",
             Scene::VanKeken { .. } => "van_keken",
+            Scene::Downbuilding { .. } => "downbuilding",
         }
     }
 
@@ -472,7 +561,8 @@ impl Scene {
             | Scene::Layered { width, .. }
             | Scene::Hydrostatic { width, .. }
             | Scene::RayleighTaylor { width, .. }
-            | Scene::VanKeken { width, .. } => width,
+            | Scene::VanKeken { width, .. }
+            | Scene::Downbuilding { width, .. } => width,
             Scene::DamBreak { column_width, .. } | Scene::SlopedBed { column_width, .. } => {
                 column_width
             }
@@ -592,6 +682,22 @@ impl Scene {
                 ("density_ratio", density_ratio),
                 ("modes", modes as f64),
             ],
+            Scene::Downbuilding {
+                width,
+                height,
+                salt,
+                overburden,
+                density_ratio,
+                modes,
+                ..
+            } => vec![
+                ("width", width),
+                ("height", height),
+                ("salt", salt),
+                ("overburden", overburden),
+                ("density_ratio", density_ratio),
+                ("modes", modes as f64),
+            ],
         };
         for (key, v) in positive {
             if !(v > 0.0) {
@@ -650,6 +756,32 @@ impl Scene {
                     return Err(format!(
                         "scene.amplitude ({amplitude}) must keep the interface inside the \
                          box: interface ± |amplitude| within (0, height = {height})"
+                    ));
+                }
+            }
+            Scene::Downbuilding {
+                height,
+                salt,
+                overburden,
+                amplitude,
+                sedimentation_rate,
+                ..
+            } => {
+                fits(
+                    salt + overburden,
+                    height,
+                    "salt + scene.overburden",
+                    "height",
+                )?;
+                if !(amplitude >= 0.0 && amplitude < salt.min(overburden)) {
+                    return Err(format!(
+                        "scene.amplitude ({amplitude}) must be >= 0 and below both the salt \
+                         ({salt}) and the overburden ({overburden}) thickness"
+                    ));
+                }
+                if !(sedimentation_rate >= 0.0) {
+                    return Err(format!(
+                        "scene.sedimentation_rate must be >= 0, got {sedimentation_rate}"
                     ));
                 }
             }
@@ -871,100 +1003,85 @@ impl Scene {
             } => {
                 let k = modes as f64 * PI / width;
                 let y_int = move |x: f64| interface + amplitude * (k * x).cos();
-                let rest = vec![rho0, rho0 * density_ratio];
-                let (nx, ny) = (
-                    ((width / dx).round() as usize).max(1),
-                    ((height / dx).round() as usize).max(1),
-                );
-                let (sx, sy) = (width / nx as f64, height / ny as f64);
-                // Rows below the interface in a fitted lattice, and the column stretch that
-                // puts the row boundary `rows sy` on the interface.
-                let rows = ((interface / sy).round() as usize).clamp(1, ny.max(2) - 1);
-                let base = rows as f64 * sy;
-                let fit = move |x: Vector<2>| -> (Vector<2>, u8) {
-                    let yi = y_int(x[0]);
-                    if x[1] < base {
-                        (v(x[0], x[1] * yi / base), 0)
-                    } else {
-                        let y = yi + (x[1] - base) * (height - yi) / (height - base);
-                        (v(x[0], y), 1)
-                    }
+                let layers = StokesBox {
+                    width,
+                    height,
+                    interface,
+                    y_int: &y_int,
+                    rest: vec![rho0, rho0 * density_ratio],
+                    lid,
+                    fitted,
+                    top: if lid { height } else { 2.0 * height },
                 };
-                let mut rng = distribution::named_rng(ctx.seed, "scene.positions");
-                let pts = match dist {
-                    Distribution::Random {} => distribution::fill_rect(
-                        dist,
-                        v(0.0, 0.0),
-                        v(width, height),
-                        dx,
-                        n_random,
-                        &mut rng,
-                        &all,
-                    ),
-                    _ => distribution::fill_lattice(dist, [nx, ny], [sx, sy], &mut rng),
+                let probe = Probe::Interface {
+                    y0: interface,
+                    bin: (2.0 * dx).max(width / 200.0),
+                    width,
+                    top: height,
                 };
-                let cell = width * height / pts.len().max(1) as f64;
-                let fitted = fitted && !matches!(dist, Distribution::Random {});
-                let mut particles = Particles::default();
-                for x in pts {
-                    let (x, kind, area) = if fitted {
-                        let (y, kind) = fit(x);
-                        // The stretched cell's area: sx times the column's local row height.
-                        let yi = y_int(x[0]);
-                        let stretch = if kind == 0 {
-                            yi / base
-                        } else {
-                            (height - yi) / (height - base)
-                        };
-                        (y, kind, sx * sy * stretch)
-                    } else {
-                        (x, u8::from(x[1] > y_int(x[0])), cell)
-                    };
-                    let r = rest[kind as usize];
-                    particles.push(x, r * area, r, Kind::fluid(kind));
-                }
-                let layers = ctx.walls.layers.max(1);
-                for l in 0..layers {
-                    let below = -(l as f64 + 0.5) * sy;
-                    let above = height + (l as f64 + 0.5) * sy;
-                    for i in 0..nx {
-                        let x = (i as f64 + 0.5) * sx;
-                        particles.push(v(x, below), rest[0] * sx * sy, rest[0], Kind::BOUNDARY);
-                        if lid {
-                            particles.push(v(x, above), rest[1] * sx * sy, rest[1], Kind::BOUNDARY);
-                        }
-                    }
-                }
-                let thick = (layers as f64 + 1.0) * sy;
-                let top = if lid { height + thick } else { 2.0 * height };
-                let domain = Domain {
-                    lo: v(0.0, -thick),
-                    hi: v(width, top),
-                    periodic: [false, false],
+                layers.build(ctx, dist, dx, n_random, probe)
+            }
+            Scene::Downbuilding {
+                width,
+                height,
+                salt,
+                overburden,
+                amplitude,
+                modes,
+                density_ratio,
+                sedimentation_rate,
+                fitted,
+                ..
+            } => {
+                // Random noise on the interface: modes 1..=modes with uniform random weights,
+                // scaled so the largest displacement is `amplitude`.
+                let mut rng = distribution::named_rng(ctx.seed, "scene.interface");
+                let weights: Vec<f64> = (0..modes).map(|_| rng.random_range(-1.0..=1.0)).collect();
+                let shape = move |x: f64| -> f64 {
+                    weights
+                        .iter()
+                        .enumerate()
+                        .map(|(m, w)| w * ((m as f64 + 1.0) * PI * x / width).cos())
+                        .sum()
                 };
-                // The leak check: through the floor or lid; the sides are mirror planes.
-                let container = Walls {
-                    polygon: vec![
-                        v(-width, 0.0),
-                        v(2.0 * width, 0.0),
-                        v(2.0 * width, if lid { height } else { top }),
-                        v(-width, if lid { height } else { top }),
-                    ],
+                let samples = 64 * modes.max(1) as usize;
+                let peak = (0..=samples)
+                    .map(|i| shape(width * i as f64 / samples as f64).abs())
+                    .fold(0.0, f64::max);
+                let scale = if peak > 0.0 { amplitude / peak } else { 0.0 };
+                let y_int = move |x: f64| salt + scale * shape(x);
+                let fluid = salt + overburden;
+                let layers = StokesBox {
+                    width,
+                    height: fluid,
+                    interface: salt,
+                    y_int: &y_int,
+                    rest: vec![rho0, rho0 * density_ratio],
+                    lid: false,
+                    fitted,
+                    top: height + 2.0 * dx,
                 };
-                Built {
-                    particles,
-                    domain,
-                    walls: container,
-                    spacing: sx.min(sy),
-                    rest_density: rest,
-                    probe: Probe::Interface {
-                        y0: interface,
-                        bin: (2.0 * dx).max(width / 200.0),
-                        width,
-                        top: height,
-                    },
-                    mirrors: vec![Mirror { axis: 0, at: 0.0 }, Mirror { axis: 0, at: width }],
-                }
+                let probe = Probe::Surface {
+                    y0: salt,
+                    bin: dx,
+                    width,
+                    top: height,
+                };
+                let mut built = layers.build(ctx, dist, dx, n_random, probe);
+                let columns = ((width / dx).round() as usize).max(1);
+                let row = fluid / ((fluid / dx).round()).max(1.0);
+                built.sedimentation = Some(Sedimentation {
+                    rate: sedimentation_rate,
+                    level: fluid,
+                    ceiling: height,
+                    columns,
+                    column_width: width / columns as f64,
+                    row,
+                    kind: 1,
+                    rest_density: rho0 * density_ratio,
+                    deposited: 0,
+                });
+                built
             }
             Scene::RayleighTaylor {
                 width,
@@ -1115,6 +1232,7 @@ impl Scene {
             rest_density: rest,
             probe,
             mirrors: Vec::new(),
+            sedimentation: None,
         }
     }
 }
@@ -1126,5 +1244,116 @@ fn two_layer_pressure(y: f64, y_i: f64, top: f64, rho_l: f64, rho_h: f64, g: f64
         rho_h * g * (top - y).max(0.0)
     } else {
         rho_h * g * (top - y_i).max(0.0) + rho_l * g * (y_i - y)
+    }
+}
+
+/// Two fluid layers in a box with free-slip mirror sides and a no-slip floor, for the
+/// creeping-flow integrator: the buoyant layer (type 0) below `y_int(x)`, the dense one above
+/// up to `height`, a no-slip lid at `height` or a free surface, the domain up to `top`.
+struct StokesBox<'a> {
+    width: f64,
+    height: f64,
+    /// Mean interface height (m).
+    interface: f64,
+    y_int: &'a dyn Fn(f64) -> f64,
+    rest: Vec<f64>,
+    lid: bool,
+    /// Stretch the lattice's columns so the interface runs midway between two rows.
+    fitted: bool,
+    top: f64,
+}
+
+impl StokesBox<'_> {
+    fn build(
+        &self,
+        ctx: &Context,
+        dist: &Distribution,
+        dx: f64,
+        n_random: usize,
+        probe: Probe,
+    ) -> Built {
+        let v = |x: f64, y: f64| Vector([x, y]);
+        let (width, height, rest) = (self.width, self.height, &self.rest);
+        let y_int = self.y_int;
+        let (nx, ny) = (
+            ((width / dx).round() as usize).max(1),
+            ((height / dx).round() as usize).max(2),
+        );
+        let (sx, sy) = (width / nx as f64, height / ny as f64);
+        // Rows below the interface in a fitted lattice, and the column stretch that puts the
+        // row boundary `rows sy` on the interface.
+        let rows = ((self.interface / sy).round() as usize).clamp(1, ny - 1);
+        let base = rows as f64 * sy;
+        let mut rng = distribution::named_rng(ctx.seed, "scene.positions");
+        let pts = match dist {
+            Distribution::Random {} => distribution::fill_rect(
+                dist,
+                v(0.0, 0.0),
+                v(width, height),
+                dx,
+                n_random,
+                &mut rng,
+                &|_| true,
+            ),
+            _ => distribution::fill_lattice(dist, [nx, ny], [sx, sy], &mut rng),
+        };
+        let cell = width * height / pts.len().max(1) as f64;
+        let fitted = self.fitted && !matches!(dist, Distribution::Random {});
+        let mut particles = Particles::default();
+        for x in pts {
+            let (x, kind, area) = if fitted {
+                // The stretched cell's area: sx times the column's local row height.
+                let yi = y_int(x[0]);
+                if x[1] < base {
+                    (v(x[0], x[1] * yi / base), 0u8, sx * sy * yi / base)
+                } else {
+                    let stretch = (height - yi) / (height - base);
+                    (v(x[0], yi + (x[1] - base) * stretch), 1, sx * sy * stretch)
+                }
+            } else {
+                (x, u8::from(x[1] > y_int(x[0])), cell)
+            };
+            let r = rest[kind as usize];
+            particles.push(x, r * area, r, Kind::fluid(kind));
+        }
+        let layers = ctx.walls.layers.max(1);
+        for l in 0..layers {
+            let below = -(l as f64 + 0.5) * sy;
+            let above = height + (l as f64 + 0.5) * sy;
+            for i in 0..nx {
+                let x = (i as f64 + 0.5) * sx;
+                particles.push(v(x, below), rest[0] * sx * sy, rest[0], Kind::BOUNDARY);
+                if self.lid {
+                    particles.push(v(x, above), rest[1] * sx * sy, rest[1], Kind::BOUNDARY);
+                }
+            }
+        }
+        let thick = (layers as f64 + 1.0) * sy;
+        let top = if self.lid { height + thick } else { self.top };
+        let domain = Domain {
+            lo: v(0.0, -thick),
+            hi: v(width, top),
+            periodic: [false, false],
+        };
+        // The leak check: through the floor or lid; the sides are mirror planes.
+        let ceiling = if self.lid { height } else { top };
+        let container = Walls {
+            polygon: vec![
+                v(-width, 0.0),
+                v(2.0 * width, 0.0),
+                v(2.0 * width, ceiling),
+                v(-width, ceiling),
+            ],
+        };
+        Built {
+            particles,
+            domain,
+            walls: container,
+            spacing: sx.min(sy),
+            rest_density: rest.clone(),
+            probe,
+            mirrors: vec![Mirror { axis: 0, at: 0.0 }, Mirror { axis: 0, at: width }],
+            sedimentation: None,
+        }
     }
 }

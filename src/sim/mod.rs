@@ -8,6 +8,7 @@ pub mod kernel;
 pub mod method;
 pub mod neighbours;
 pub mod particles;
+pub mod sedimentation;
 pub mod stability;
 pub mod step;
 pub mod stokes;

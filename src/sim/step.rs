@@ -9,6 +9,7 @@ use super::kernel::{Kernel, Linear};
 use super::method::{Boundary, Density, Integrator, Method, Pressure, TimeStep, Viscosity};
 use super::neighbours::CellGrid;
 use super::particles::Particles;
+use super::sedimentation::Sedimentation;
 use super::stability::{Failure, Limits, Monitor, Reason, Walls};
 use super::stokes::{self, Mirror};
 use super::vector::Vector;
@@ -38,6 +39,8 @@ pub struct Params<const D: usize> {
     pub lj: Option<boundary::LennardJones>,
     /// Free-slip mirror planes of the scene (used by the creeping-flow integrator).
     pub mirrors: Vec<Mirror>,
+    /// Sediment deposited during the run (down-building; creeping flow only).
+    pub sedimentation: Option<Sedimentation>,
 }
 
 /// A running simulation: state, method, and all work buffers.
@@ -191,6 +194,7 @@ impl<const D: usize> Simulation<D> {
             spacing: self.params.spacing,
             h: self.params.h,
             mirrors: &self.params.mirrors,
+            level: self.params.sedimentation.map(|s| s.level_at(self.time)),
         };
         if let Err(e) = solver.solve(k, &mut self.particles, &mut self.grid, &ctx, first) {
             self.solver_error = Some(e);
@@ -200,7 +204,7 @@ impl<const D: usize> Simulation<D> {
 
     /// One creeping-flow step: move with the velocity solved at the current positions
     /// (reflected back across a free-slip plane or a wall face if a particle crossed it),
-    /// then solve at the new positions.
+    /// deposit sediment up to the new sedimentation level, then solve at the new positions.
     fn stokes_step<K: Kernel<D>>(&mut self, k: K) {
         let dt = self.time_step();
         let domain = self.domain;
@@ -221,6 +225,9 @@ impl<const D: usize> Simulation<D> {
             }
         }
         self.finish(dt);
+        if let Some(s) = self.params.sedimentation.as_mut() {
+            s.deposit(&mut self.particles, self.time);
+        }
         self.solve_stokes(k, false);
     }
 
@@ -485,7 +492,13 @@ impl<const D: usize> Simulation<D> {
                     .filter(|&i| p.kind[i].is_fluid())
                     .map(|i| p.vel[i].norm2())
                     .fold(0.0f64, f64::max);
-                let m = max_dt.unwrap_or(f64::INFINITY);
+                // The sedimentation level rises at most half a row in a step.
+                let m = match self.params.sedimentation {
+                    Some(s) if s.rate > 0.0 => {
+                        max_dt.unwrap_or(f64::INFINITY).min(0.5 * s.row / s.rate)
+                    }
+                    _ => max_dt.unwrap_or(f64::INFINITY),
+                };
                 if v2 > 0.0 {
                     (courant * self.params.h / v2.sqrt()).min(m)
                 } else {

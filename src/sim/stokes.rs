@@ -103,8 +103,11 @@ pub struct Stokes {
     /// spurious vrms of 0.013, 70 times the true flow; a constant reference of 1005 gives
     /// 1.04 with a 20 % residual; bins one spacing high, without smoothing, 0.95-1.27
     /// depending on resolution; the smoothed mean 1.0007-1.010 with a 4-8 % residual.
-    /// With a free surface the surface's relief drives flow, which this would remove: set it
-    /// false and `reference_density = 0` there.
+    /// At a free surface it removes the weight of the surface's relief: right for a surface
+    /// kept flat (down-building's sediment fills the relief up to the sedimentation level),
+    /// not for salt standing above it, which then feels no weight; set it false and
+    /// `reference_density = 0` for the full weight (whose hydrostatic load the pressure
+    /// gradient balances only to within a spurious flow, see above).
     #[serde(default = "yes")]
     pub layer_mean_buoyancy: bool,
 }
@@ -202,6 +205,9 @@ pub struct Context<'a, const D: usize> {
     pub h: f64,
     /// Free-slip planes.
     pub mirrors: &'a [Mirror],
+    /// The sedimentation level (m), with down-building: above it lies empty space, so a
+    /// particle there weighs its full weight against no background.
+    pub level: Option<f64>,
 }
 
 /// Cost and convergence of the last solve.
@@ -584,7 +590,8 @@ impl<const D: usize> Solver<D> {
         };
         for a in 0..nf {
             let i = self.particle_of[a] as usize;
-            let w = (densities[a] - background[a]) * vol[i];
+            let above = ctx.level.is_some_and(|l| heights[a] > l);
+            let w = (densities[a] - if above { 0.0 } else { background[a] }) * vol[i];
             for c in 0..D {
                 force[a * D + c] = w * ctx.gravity[c];
             }

@@ -665,6 +665,7 @@ fn length(scene: &Scene) -> f64 {
         | Scene::Box { width, .. }
         | Scene::Layered { width, .. } => *width,
         Scene::VanKeken { height, .. } => *height,
+        Scene::Downbuilding { salt, .. } => *salt,
     }
 }
 

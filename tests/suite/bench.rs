@@ -43,8 +43,14 @@ fn quick_bench_writes_every_case_with_the_machine_named() {
     assert_eq!(count("search", "cell_grid"), 1);
     assert_eq!(count("recording", "wcsph"), 4);
     assert_eq!(count("standard", "wcsph"), 1);
+    assert_eq!(count("stokes", "stokes"), 2);
     for r in &rows {
-        assert_eq!(get(r, "scene"), "dam_break");
+        let scene = if get(r, "case") == "stokes" {
+            "van_keken"
+        } else {
+            "dam_break"
+        };
+        assert_eq!(get(r, "scene"), scene);
         let rate: f64 = get(r, "particle_steps_per_s").parse().expect("a rate");
         assert!(rate > 0.0, "{r:?}");
         assert!(get(r, "steps").parse::<u64>().expect("steps") >= 1);
@@ -65,4 +71,26 @@ fn quick_bench_writes_every_case_with_the_machine_named() {
         .parse()
         .expect("the standard case measures its front");
     assert!(front > 0.0 && front < 0.5, "front error {front}");
+    // The creeping-flow rows: cost against N (more unknowns at the finer resolution), and
+    // the first solve near linear theory (measured: +8.3 % at 20 per height, +2.2 % at 30).
+    let stokes: Vec<&Vec<String>> = rows.iter().filter(|r| get(r, "case") == "stokes").collect();
+    let unknowns: Vec<f64> = stokes
+        .iter()
+        .map(|r| get(r, "solver_unknowns").parse().unwrap())
+        .collect();
+    assert!(unknowns[1] > unknowns[0], "{unknowns:?}");
+    for r in &stokes {
+        let seconds: f64 = get(r, "solver_seconds_per_step").parse().unwrap();
+        let iterations: f64 = get(r, "solver_iterations_per_step").parse().unwrap();
+        let nonzeros: f64 = get(r, "solver_nonzeros").parse().unwrap();
+        let error: f64 = get(r, "vrms0_error").parse().unwrap();
+        assert!(
+            seconds > 0.0 && iterations >= 1.0 && nonzeros > 0.0,
+            "{r:?}"
+        );
+        assert!(error.abs() < 0.15, "{r:?}");
+    }
+    for r in rows.iter().filter(|r| get(r, "case") != "stokes") {
+        assert_eq!(get(r, "solver_unknowns"), "", "{r:?}");
+    }
 }

@@ -60,6 +60,7 @@ fn periodic_box(method: &str, seed: u64) -> Simulation<2> {
         eos: EquationOfState::new(&method.eos, C0),
         lj: None,
         mirrors: Vec::new(),
+        sedimentation: None,
     };
     Simulation::new(
         particles,

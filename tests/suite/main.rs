@@ -6,6 +6,7 @@ mod charts_common;
 mod conservation;
 mod definitions;
 mod determinism;
+mod downbuilding;
 mod experiments;
 mod harness;
 mod hydrostatic;

@@ -4,7 +4,7 @@
 use crate::harness::{col, expect_exit, read_csv, scratch, summary, write};
 use std::path::Path;
 
-const DIAGNOSTICS_COLUMNS: [&str; 31] = [
+const DIAGNOSTICS_COLUMNS: [&str; 35] = [
     "step",
     "time",
     "dt",
@@ -36,9 +36,13 @@ const DIAGNOSTICS_COLUMNS: [&str; 31] = [
     "solver_unknowns",
     "solver_nonzeros",
     "symbolic_reused",
+    "surface_height",
+    "surface_diapirs",
+    "diapir_spacing",
+    "buried_fraction",
 ];
 
-const SUMMARY_COLUMNS: [&str; 20] = [
+const SUMMARY_COLUMNS: [&str; 23] = [
     "scene",
     "method",
     "n_particles",
@@ -59,6 +63,9 @@ const SUMMARY_COLUMNS: [&str; 20] = [
     "growth_rate",
     "time_to_lid",
     "atwood",
+    "surface_diapirs",
+    "diapir_spacing",
+    "buried_fraction",
 ];
 
 const PAIR: &str =
