@@ -202,18 +202,47 @@ impl<const D: usize> Simulation<D> {
         self.evaluated = true;
     }
 
-    /// One creeping-flow step: move with the velocity solved at the current positions
-    /// (reflected back across a free-slip plane or a wall face if a particle crossed it),
-    /// deposit sediment up to the new sedimentation level, then solve at the new positions.
+    /// One creeping-flow step: move with the velocity solved at the current positions, or
+    /// with `midpoint` with the velocity solved half a step on (reflected back across a
+    /// free-slip plane or a wall face if a particle crossed it), deposit sediment up to the
+    /// new sedimentation level, then solve at the new positions.
     fn stokes_step<K: Kernel<D>>(&mut self, k: K) {
         let dt = self.time_step();
+        let mut midpoint = None;
+        if self.method.stokes_params().midpoint {
+            // The start positions ride along in `pos_start` (the solve may reorder).
+            let p = &mut self.particles;
+            p.pos_start.copy_from_slice(&p.pos);
+            self.drift(0.5 * dt, false);
+            self.time += 0.5 * dt;
+            self.solve_stokes(k, false);
+            midpoint = self.stokes.as_ref().map(|s| s.stats);
+            self.time -= 0.5 * dt;
+            self.drift(dt, true);
+        } else {
+            self.drift(dt, false);
+        }
+        self.finish(dt);
+        if let Some(s) = self.params.sedimentation.as_mut() {
+            s.deposit(&mut self.particles, self.time);
+        }
+        self.solve_stokes(k, false);
+        if let (Some(solver), Some(mid)) = (self.stokes.as_mut(), midpoint) {
+            solver.stats.include(&mid);
+        }
+    }
+
+    /// Moves every fluid particle by `v dt` from its position (or, `from_start`, from
+    /// `pos_start`), back across a mirror plane or wall face it crossed.
+    fn drift(&mut self, dt: f64, from_start: bool) {
         let domain = self.domain;
         let p = &mut self.particles;
         for i in 0..p.len() {
             if p.kind[i].is_fluid() {
-                let mut x = p.pos[i] + p.vel[i] * dt;
+                let x0 = if from_start { p.pos_start[i] } else { p.pos[i] };
+                let mut x = x0 + p.vel[i] * dt;
                 for m in &self.params.mirrors {
-                    let past = (x[m.axis] - m.at) * (p.pos[i][m.axis] - m.at) < 0.0;
+                    let past = (x[m.axis] - m.at) * (x0[m.axis] - m.at) < 0.0;
                     if past {
                         x[m.axis] = 2.0 * m.at - x[m.axis];
                     }
@@ -224,11 +253,6 @@ impl<const D: usize> Simulation<D> {
                 p.pos[i] = domain.wrap(x);
             }
         }
-        self.finish(dt);
-        if let Some(s) = self.params.sedimentation.as_mut() {
-            s.deposit(&mut self.particles, self.time);
-        }
-        self.solve_stokes(k, false);
     }
 
     fn advance_with<K: Kernel<D>>(&mut self, k: K) {

@@ -3,8 +3,9 @@
 //! `∇·(μ (∇v + ∇vᵀ)) - ∇p + (ρ - ρ_ref) g = 0`, `∇·v = 0`
 //!
 //! for the velocity of every fluid particle at its current position, then moves the particles
-//! with it. The time step is limited by advection only (`dt = C h / |v|_max`), not by the
-//! viscous `h^2/ν` or acoustic `h/c` limits of explicit SPH.
+//! with it (by default by the midpoint rule: solved again half a step on). The time step is
+//! limited by advection only (`dt = C h / |v|_max`), not by the viscous `h^2/ν` or acoustic
+//! `h/c` limits of explicit SPH.
 //!
 //! Discretisation (all sums over neighbours `j` of `i`, `V = 1/Σ_j W_ij` the number-density
 //! volume, `F_ij = -(dW/dr)/r ≥ 0`, `e` the unit vector from j to i, `d` the dimension):
@@ -88,6 +89,13 @@ pub struct Stokes {
     /// particle has moved half the skin.
     #[serde(default = "default_skin")]
     pub skin: f64,
+    /// Move with the velocity solved at the midpoint of the step (`x½ = x + v dt/2`, solve,
+    /// `x' = x + v½ dt`: second order, two solves per step) instead of the velocity at its
+    /// start (forward Euler, first order); default true. Measured in van Keken 1a at 40
+    /// particles per height: forward Euler at `dt <= 2` puts the peak at t = 220.0, at
+    /// `dt <= 0.5` (4 times the steps) at 216.0.
+    #[serde(default = "yes")]
+    pub midpoint: bool,
     /// Boussinesq reference density (kg/m^D) subtracted from every particle's weight when
     /// `layer_mean_buoyancy` is false, so only density differences drive the flow (right in
     /// a closed box); default none (0, the full weight, needed with a free surface).
@@ -136,6 +144,7 @@ impl Default for Stokes {
             tolerance: default_tolerance(),
             max_iterations: default_iterations(),
             skin: default_skin(),
+            midpoint: true,
             reference_density: None,
             layer_mean_buoyancy: true,
         }
@@ -210,7 +219,7 @@ pub struct Context<'a, const D: usize> {
     pub level: Option<f64>,
 }
 
-/// Cost and convergence of the last solve.
+/// Cost and convergence of the last step's solves (two with `midpoint`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SolveStats {
     /// Pressure (conjugate-gradient) iterations, one pair of triangular solves each.
@@ -229,6 +238,17 @@ pub struct SolveStats {
     pub factor_s: f64,
     /// Wall time of the triangular solves and pressure updates (s).
     pub solve_s: f64,
+}
+
+impl SolveStats {
+    /// Adds the cost of an earlier solve of the same step (the midpoint's): iterations and
+    /// times add up; the sizes and the divergence are this solve's.
+    pub fn include(&mut self, earlier: &SolveStats) {
+        self.iterations += earlier.iterations;
+        self.assemble_s += earlier.assemble_s;
+        self.factor_s += earlier.factor_s;
+        self.solve_s += earlier.solve_s;
+    }
 }
 
 /// Why a solve failed.
