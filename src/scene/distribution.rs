@@ -71,34 +71,23 @@ pub fn fill_rect(
             }
         }
         Distribution::Lattice {} | Distribution::Jittered { .. } => {
-            let amp = match dist {
-                Distribution::Jittered { amplitude } => *amplitude * dx,
-                _ => 0.0,
-            };
-            let nx = ((hi[0] - lo[0]) / dx).round() as usize;
-            let ny = ((hi[1] - lo[1]) / dx).round() as usize;
-            for j in 0..ny {
-                for i in 0..nx {
-                    let mut x =
-                        Vector([lo[0] + (i as f64 + 0.5) * dx, lo[1] + (j as f64 + 0.5) * dx]);
-                    if amp > 0.0 {
-                        x[0] += rng.random_range(-amp..=amp);
-                        x[1] += rng.random_range(-amp..=amp);
-                    }
-                    if keep(x) {
-                        out.push(x);
-                    }
-                }
-            }
+            let n = [
+                ((hi[0] - lo[0]) / dx).round() as usize,
+                ((hi[1] - lo[1]) / dx).round() as usize,
+            ];
+            out = fill_lattice(dist, lo, n, [dx, dx], rng);
+            out.retain(|&x| keep(x));
         }
     }
     out
 }
 
-/// A lattice of `n[0] x n[1]` points at `((i + 1/2) s[0], (j + 1/2) s[1])`, jittered like
-/// [`fill_rect`]'s (by `amplitude` times the smaller spacing), filling `[0, n s]` exactly.
+/// A lattice of `n[0] x n[1]` points at `lo + ((i + 1/2) s[0], (j + 1/2) s[1])`, each
+/// coordinate then moved by a uniform random amount up to `amplitude` times the smaller
+/// spacing when jittered: it fills `[lo, lo + n s]` exactly.
 pub fn fill_lattice(
     dist: &Distribution,
+    lo: Vector<2>,
     n: [usize; 2],
     s: [f64; 2],
     rng: &mut Pcg64,
@@ -110,7 +99,10 @@ pub fn fill_lattice(
     let mut out = Vec::with_capacity(n[0] * n[1]);
     for j in 0..n[1] {
         for i in 0..n[0] {
-            let mut x = Vector([(i as f64 + 0.5) * s[0], (j as f64 + 0.5) * s[1]]);
+            let mut x = Vector([
+                lo[0] + (i as f64 + 0.5) * s[0],
+                lo[1] + (j as f64 + 0.5) * s[1],
+            ]);
             if amp > 0.0 {
                 x[0] += rng.random_range(-amp..=amp);
                 x[1] += rng.random_range(-amp..=amp);

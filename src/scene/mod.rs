@@ -1295,7 +1295,7 @@ impl StokesBox<'_> {
                 &mut rng,
                 &|_| true,
             ),
-            _ => distribution::fill_lattice(dist, [nx, ny], [sx, sy], &mut rng),
+            _ => distribution::fill_lattice(dist, v(0.0, 0.0), [nx, ny], [sx, sy], &mut rng),
         };
         let cell = width * height / pts.len().max(1) as f64;
         let fitted = self.fitted && !matches!(dist, Distribution::Random {});

@@ -306,7 +306,7 @@ pub enum Integrator {
     /// Creeping flow (Stokes): no inertia; each step solves the Stokes equations for the
     /// velocity at the current positions with implicit viscosity and a stabilised pressure
     /// ([`crate::sim::stokes`], parameters in `[method.stokes]`), then moves the particles
-    /// with it (forward Euler, `x' = x + v dt`). `density`, `eos`, `pressure`,
+    /// with it (by the midpoint rule, or forward Euler with `midpoint = false`). `density`, `eos`, `pressure`,
     /// `viscosity`, `boundary` and `density_diffusion` are not used: the viscosity of each
     /// fluid is `physics.viscosity` (and `viscosity_ratio` for the second) times
     /// `physics.rest_density`, walls are no-slip. The CFL step is `C h / |v|_max`, bounded by

@@ -191,7 +191,6 @@ impl<const D: usize> Simulation<D> {
         let ctx = stokes::Context {
             gravity: self.params.gravity,
             rest_density: &self.params.rest_density,
-            spacing: self.params.spacing,
             h: self.params.h,
             mirrors: &self.params.mirrors,
             level: self.params.sedimentation.map(|s| s.level_at(self.time)),
@@ -242,9 +241,8 @@ impl<const D: usize> Simulation<D> {
                 let x0 = if from_start { p.pos_start[i] } else { p.pos[i] };
                 let mut x = x0 + p.vel[i] * dt;
                 for m in &self.params.mirrors {
-                    let past = (x[m.axis] - m.at) * (x0[m.axis] - m.at) < 0.0;
-                    if past {
-                        x[m.axis] = 2.0 * m.at - x[m.axis];
+                    if (x[m.axis] - m.at) * (x0[m.axis] - m.at) < 0.0 {
+                        x = m.reflect(x);
                     }
                 }
                 if let Some(solver) = &self.stokes {

@@ -196,7 +196,8 @@ pub struct Mirror {
 }
 
 impl Mirror {
-    fn reflect<const D: usize>(&self, mut x: Vector<D>) -> Vector<D> {
+    /// The mirror image of `x` across the plane.
+    pub fn reflect<const D: usize>(&self, mut x: Vector<D>) -> Vector<D> {
         x[self.axis] = 2.0 * self.at - x[self.axis];
         x
     }
@@ -208,8 +209,6 @@ pub struct Context<'a, const D: usize> {
     pub gravity: Vector<D>,
     /// Rest density of each fluid kind (kg/m^D).
     pub rest_density: &'a [f64],
-    /// Particle spacing (m): the height of the layers of layer-mean buoyancy.
-    pub spacing: f64,
     /// Smoothing length (m), for the divergence measure and the stabilisation.
     pub h: f64,
     /// Free-slip planes.

@@ -5,7 +5,7 @@
 //! definitions are refused.
 
 use crate::charts_common::{assert_chart, require_python};
-use crate::harness::{col, expect_exit, read_csv, scratch, summary, write};
+use crate::harness::{assert_refused, col, expect_exit, read_csv, scratch, summary, write};
 use sphlab::sim::particles::{Kind, Particles};
 use sphlab::sim::sedimentation::Sedimentation;
 use sphlab::sim::vector::Vector;
@@ -184,12 +184,6 @@ fn downbuilding_definitions_are_checked_before_running() {
             "scene.amplitude",
         ),
     ] {
-        write(&dir, "bad.toml", &text);
-        let err = expect_exit(&dir, &["run", "bad.toml", "--out", "out"], 2);
-        assert!(
-            err.contains("bad.toml") && err.contains(needle),
-            "{needle}: {err}"
-        );
-        assert!(!dir.join("out/db").exists(), "nothing runs");
+        assert_refused(&dir, &text, needle, "db");
     }
 }

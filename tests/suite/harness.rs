@@ -57,6 +57,18 @@ pub fn expect_exit(dir: &Path, args: &[&str], code: i32) -> String {
     String::from_utf8_lossy(&output.stderr).into_owned()
 }
 
+/// Asserts that `sphlab run` refuses the definition `text` with exit code 2, naming the file
+/// and `needle`, before anything runs (no `out/<experiment>` folder).
+pub fn assert_refused(dir: &Path, text: &str, needle: &str, experiment: &str) {
+    write(dir, "bad.toml", text);
+    let err = expect_exit(dir, &["run", "bad.toml", "--out", "out"], 2);
+    assert!(
+        err.contains("bad.toml") && err.contains(needle),
+        "{needle}: {err}"
+    );
+    assert!(!dir.join("out").join(experiment).exists(), "nothing runs");
+}
+
 /// A CSV file as header and rows. Asserts that the file ends with a complete line and that
 /// every row has as many cells as the header.
 pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {

@@ -4,7 +4,7 @@
 //! anything runs.
 
 use crate::charts_common::require_python;
-use crate::harness::{col, expect_exit, read_csv, scratch, write};
+use crate::harness::{assert_refused, col, expect_exit, read_csv, scratch, write};
 use std::process::Command;
 
 /// vrms of case 1a at t = 0 from linear theory (`analysis/van_keken_linear.py`, whose growth
@@ -100,13 +100,7 @@ fn stokes_definitions_are_checked_before_running() {
             "method.stokes.stabilization",
         ),
     ] {
-        write(&dir, "bad.toml", &text);
-        let err = expect_exit(&dir, &["run", "bad.toml", "--out", "out"], 2);
-        assert!(
-            err.contains("bad.toml") && err.contains(needle),
-            "{needle}: {err}"
-        );
-        assert!(!dir.join("out/vk").exists(), "nothing runs");
+        assert_refused(&dir, &text, needle, "vk");
     }
 }
 
