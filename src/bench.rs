@@ -19,14 +19,14 @@
 //!   `sphlab validate` measures it).
 //!
 //! - `stokes`: the creeping-flow integrator on van Keken et al. (1997) case 1a
-//!   (`experiments/validation/van_keken.toml`, h = 2 dx) at 20, 40 and 60 particles per height
+//!   (`experiments/validation/van_keken.toml`, h = 2 dx) at 20, 40, 60 and 80 particles per height
 //!   (20 and 30 with `--quick`), on 2 threads, 10 steps after the first solve: the solver's
 //!   wall time and pressure iterations per step, its unknowns and stored matrix entries against
 //!   N, and as its accuracy `vrms0_error`, the first solve's vrms against linear theory's
 //!   1.853027e-4 (`analysis/van_keken_linear.py`).
 //!
 //! The `case` column names which of these a row belongs to: `scaling`, `search`, `recording`,
-//! `standard` or `stokes`.
+//! `standard` or `stokes`; `sphlab bench --case NAME` (repeatable) runs only those.
 //!
 //! Each case warms up, then times a fixed number of steps. Figures depend on the machine and
 //! its load: compare rows of one run, not across runs.
@@ -439,9 +439,13 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
     })
 }
 
-/// Runs the benchmark and writes `out` (CSV with a `#` header comment naming the machine).
-/// Returns the rows.
-pub fn run(out: &Path, quick: bool) -> std::io::Result<Vec<Row>> {
+/// The cases, as the `case` column and `sphlab bench --case` name them.
+pub const CASES: [&str; 5] = ["scaling", "search", "recording", "standard", "stokes"];
+
+/// Runs the benchmark's `cases` (all of them when empty) and writes `out` (CSV with a `#`
+/// header comment naming the machine). Returns the rows.
+pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row>> {
+    let wanted = |case: &str| cases.is_empty() || cases.iter().any(|c| c == case);
     let sizes: &[usize] = if quick {
         &[1_000, 10_000]
     } else {
@@ -451,7 +455,7 @@ pub fn run(out: &Path, quick: bool) -> std::io::Result<Vec<Row>> {
     let budget = if quick { 2e6 } else { 2e7 };
     let steps_for = |n: usize| ((budget / n as f64) as u64).clamp(5, 2000);
     let mut rows = Vec::new();
-    for &n in sizes {
+    for &n in sizes.iter().filter(|_| wanted("scaling")) {
         for threads in [1, 2] {
             for (name, text) in [("wcsph", WCSPH), ("report", REPORT)] {
                 let steps = steps_for(n);
@@ -468,31 +472,37 @@ pub fn run(out: &Path, quick: bool) -> std::io::Result<Vec<Row>> {
             }
         }
     }
-    let small = if quick { 1_000 } else { 2_000 };
-    rows.extend(search_pair(small, if quick { 2 } else { 5 }));
-    let rec_n = if quick { 10_000 } else { 100_000 };
-    let tmp = std::env::temp_dir().join(format!("sphlab-bench-{}.rrd", std::process::id()));
-    let steps = steps_for(rec_n).max(100);
-    // Off and on twice, alternating, so a change in the machine's load shows as a
-    // difference between the two pairs rather than as recording overhead.
-    for record in [None, Some(tmp.as_path()), None, Some(tmp.as_path())] {
-        let mut row = time_steps(
-            "wcsph",
-            &dam_break(rec_n),
-            &method(WCSPH),
-            2,
-            10,
-            steps,
-            record,
-        );
-        row.case = "recording";
-        rows.push(row);
+    if wanted("search") {
+        let small = if quick { 1_000 } else { 2_000 };
+        rows.extend(search_pair(small, if quick { 2 } else { 5 }));
     }
-    let _ = std::fs::remove_file(&tmp);
-    rows.push(standard(if quick { 0.04 } else { 0.01 }, 0.3));
-    eprintln!("bench: standard dam break done");
-    let per_height: &[usize] = if quick { &[20, 30] } else { &[20, 40, 60] };
-    for &n in per_height {
+    if wanted("recording") {
+        let rec_n = if quick { 10_000 } else { 100_000 };
+        let tmp = std::env::temp_dir().join(format!("sphlab-bench-{}.rrd", std::process::id()));
+        let steps = steps_for(rec_n).max(100);
+        // Off and on twice, alternating, so a change in the machine's load shows as a
+        // difference between the two pairs rather than as recording overhead.
+        for record in [None, Some(tmp.as_path()), None, Some(tmp.as_path())] {
+            let mut row = time_steps(
+                "wcsph",
+                &dam_break(rec_n),
+                &method(WCSPH),
+                2,
+                10,
+                steps,
+                record,
+            );
+            row.case = "recording";
+            rows.push(row);
+        }
+        let _ = std::fs::remove_file(&tmp);
+    }
+    if wanted("standard") {
+        rows.push(standard(if quick { 0.04 } else { 0.01 }, 0.3));
+        eprintln!("bench: standard dam break done");
+    }
+    let per_height: &[usize] = if quick { &[20, 30] } else { &[20, 40, 60, 80] };
+    for &n in per_height.iter().filter(|_| wanted("stokes")) {
         rows.push(stokes(n));
         eprintln!("bench: stokes {n} per height done");
     }

@@ -37,6 +37,10 @@ enum Command {
         /// Small sizes only (under a minute), for smoke tests.
         #[arg(long)]
         quick: bool,
+        /// Run only this case (repeatable); default: all.
+        #[arg(long = "case", value_name = "CASE",
+              value_parser = clap::builder::PossibleValuesParser::new(sphlab::bench::CASES))]
+        cases: Vec<String>,
     },
     /// Run the validation cases (experiments/validation/*.toml), measure each run's error
     /// against its published reference, and write validation.csv and the charts.
@@ -165,7 +169,7 @@ fn main() -> ExitCode {
         Command::Run(a) => run(a),
         Command::Analyse { dir, out } => python("analyse.py", &dir, out.as_deref()),
         Command::Validate(a) => validate(a),
-        Command::Bench { out, quick } => match sphlab::bench::run(&out, quick) {
+        Command::Bench { out, quick, cases } => match sphlab::bench::run(&out, quick, &cases) {
             Ok(rows) => {
                 print!("{}", sphlab::bench::table(&rows));
                 println!("written to {}", out.display());

@@ -65,13 +65,22 @@ fn allocations_in_warm_steps(method: &str, threads: usize) -> usize {
         for _ in 0..5 {
             s.sim.advance().expect("warm-up is stable");
         }
-        ALLOCATIONS.store(0, Ordering::SeqCst);
-        COUNTING.store(true, Ordering::SeqCst);
-        for _ in 0..10 {
-            s.sim.advance().expect("stable");
-        }
-        COUNTING.store(false, Ordering::SeqCst);
-        ALLOCATIONS.load(Ordering::SeqCst)
+        // The fewest allocations of three windows of 10 steps: the library takes the same
+        // path in each, but on a loaded machine the thread pool's own job queues can grow (and
+        // allocate) when a worker is descheduled (seen once: 3 allocations on 2 threads with
+        // another run on both cores).
+        (0..3)
+            .map(|_| {
+                ALLOCATIONS.store(0, Ordering::SeqCst);
+                COUNTING.store(true, Ordering::SeqCst);
+                for _ in 0..10 {
+                    s.sim.advance().expect("stable");
+                }
+                COUNTING.store(false, Ordering::SeqCst);
+                ALLOCATIONS.load(Ordering::SeqCst)
+            })
+            .min()
+            .unwrap_or(0)
     })
 }
 

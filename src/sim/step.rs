@@ -204,7 +204,8 @@ impl<const D: usize> Simulation<D> {
     /// One creeping-flow step: move with the velocity solved at the current positions, or
     /// with `midpoint` with the velocity solved half a step on (reflected back across a
     /// free-slip plane or a wall face if a particle crossed it), deposit sediment up to the
-    /// new sedimentation level, then solve at the new positions.
+    /// new sedimentation level, shift the particles (with `shifting`), then solve at the
+    /// new positions.
     fn stokes_step<K: Kernel<D>>(&mut self, k: K) {
         let dt = self.time_step();
         let mut midpoint = None;
@@ -224,6 +225,10 @@ impl<const D: usize> Simulation<D> {
         self.finish(dt);
         if let Some(s) = self.params.sedimentation.as_mut() {
             s.deposit(&mut self.particles, self.time);
+        }
+        if let Some(solver) = self.stokes.as_mut() {
+            let (p, grid) = (&mut self.particles, &mut self.grid);
+            solver.shift(k, p, grid, &self.params.mirrors, self.params.h, dt);
         }
         self.solve_stokes(k, false);
         if let (Some(solver), Some(mid)) = (self.stokes.as_mut(), midpoint) {

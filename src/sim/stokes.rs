@@ -118,6 +118,16 @@ pub struct Stokes {
     /// gradient balances only to within a spurious flow, see above).
     #[serde(default = "yes")]
     pub layer_mean_buoyancy: bool,
+    /// Particle shifting coefficient `A` (Lind et al. 2012, see [`Solver::shift`]): after
+    /// each step every fluid particle moves by `-A h |v| dt ∇C` towards a uniform spacing;
+    /// 0 turns it off. Default 0. The creeping flow is solved afresh from the positions at
+    /// every step, so a lattice sheared out of shape changes the operators: without shifting
+    /// van Keken 1a's first peak drifts from the benchmark as the resolution rises (peak
+    /// -0.5 / -3.8 % and its time +3.9 / +5.3 % at 40 / 60 particles per height), with
+    /// `A = 8` it converges to it (+2.8 / +2.0 / +1.3 % at -2.4 / -1.8 / -1.7 % at 40 / 60 /
+    /// 80 per height); `A = 16` overshoots and the run becomes unstable.
+    #[serde(default)]
+    pub shifting: f64,
 }
 
 fn yes() -> bool {
@@ -147,6 +157,7 @@ impl Default for Stokes {
             midpoint: true,
             reference_density: None,
             layer_mean_buoyancy: true,
+            shifting: 0.0,
         }
     }
 }
@@ -173,6 +184,12 @@ impl Stokes {
             return Err(format!(
                 "method.stokes.skin must be >= 0, got {}",
                 self.skin
+            ));
+        }
+        if !(self.shifting >= 0.0) {
+            return Err(format!(
+                "method.stokes.shifting must be >= 0, got {}",
+                self.shifting
             ));
         }
         if let Some(r) = self.reference_density {
@@ -412,6 +429,99 @@ impl<const D: usize> Solver<D> {
         self.pattern = None;
     }
 
+    /// Number-density volumes `V_i = 1/Σ_j W_ij` of the fluid particles (images across the
+    /// mirror planes included); a wall particle's is its own `m/ρ`.
+    fn volumes<K: Kernel<D>>(&self, k: &K, p: &Particles<D>, mirrors: &[Mirror]) -> Vec<f64> {
+        let w0 = k.w(0.0);
+        (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                let a = self.dof[i];
+                if a == NO_DOF {
+                    return p.mass[i] / p.rho[i];
+                }
+                let a = a as usize;
+                let s: f64 = self.pairs[self.start[a]..self.start[a + 1]]
+                    .iter()
+                    .map(|&pair| k.w(separation(&p.pos, mirrors, i, pair).1.norm()))
+                    .sum();
+                1.0 / (w0 + s)
+            })
+            .collect()
+    }
+
+    /// Particle shifting (Lind, Xu, Stansby & Rogers 2012, "Incompressible smoothed particle
+    /// hydrodynamics for free-surface flows: a generalised diffusion-based algorithm for
+    /// stability and validations for impulsive flows and propagating waves", J. Comput.
+    /// Phys. 231, eqs. 14-15, the Fickian form): every fluid particle moves by
+    ///
+    /// `δr_i = -A h |v_i| dt ∇C_i`, `∇C_i = Σ_j V_j ∇_i W_ij`,
+    ///
+    /// down the gradient of the particle concentration, towards a uniform spacing. Where a
+    /// particle has a neighbour of another fluid kind the component along that kind's
+    /// concentration gradient is removed, so no particle shifts across a material interface
+    /// (the flow alone carries it); at a free surface (`Σ_j V_j F_ij r_ij² < 0.75 d`, the
+    /// divergence of position falling from its bulk value `d`, Lind et al. 2012, sect. 3.3)
+    /// the component along `∇C` is removed, so the surface does not spread. Neighbours
+    /// include wall particles and mirror images, so nothing is pushed into a wall.
+    #[allow(clippy::too_many_arguments)]
+    pub fn shift<K: Kernel<D>>(
+        &mut self,
+        k: K,
+        p: &mut Particles<D>,
+        grid: &mut CellGrid<D>,
+        mirrors: &[Mirror],
+        h: f64,
+        dt: f64,
+    ) {
+        let a_coef = self.params.shifting;
+        if a_coef == 0.0 {
+            return;
+        }
+        if !self.lists_valid(p, k.support()) {
+            self.rebuild(p, grid, mirrors);
+        }
+        let vol = self.volumes(&k, p, mirrors);
+        let surface = 0.75 * D as f64;
+        let shifts: Vec<Vector<D>> = (0..self.particle_of.len())
+            .into_par_iter()
+            .map(|a| {
+                let i = self.particle_of[a] as usize;
+                let (mut grad_c, mut grad_other) = (Vector::<D>::ZERO, Vector::<D>::ZERO);
+                let mut div_r = 0.0;
+                for &pair in &self.pairs[self.start[a]..self.start[a + 1]] {
+                    let (j, rij) = separation(&p.pos, mirrors, i, pair);
+                    let r = rij.norm();
+                    if r == 0.0 {
+                        continue;
+                    }
+                    let dw = k.dw_over_r(r) * vol[j];
+                    grad_c += rij * dw;
+                    div_r -= dw * r * r;
+                    if p.kind[j].is_fluid() && p.kind[j] != p.kind[i] {
+                        grad_other += rij * dw;
+                    }
+                }
+                let mut d = grad_c * (-a_coef * h * p.vel[i].norm() * dt);
+                for normal in [
+                    (grad_other.norm() > 0.0).then_some(grad_other),
+                    (div_r < surface && grad_c.norm() > 0.0).then_some(grad_c),
+                ]
+                .into_iter()
+                .flatten()
+                {
+                    let n = normal / normal.norm();
+                    d -= n * d.dot(n);
+                }
+                d
+            })
+            .collect();
+        for (a, d) in shifts.into_iter().enumerate() {
+            let i = self.particle_of[a] as usize;
+            p.pos[i] = self.confine(p.pos[i] + d);
+        }
+    }
+
     /// Solves for the velocity and pressure of every fluid particle at the current
     /// positions; writes `vel`, `p` (warm start of the next solve) and `rho = m/V`.
     pub fn solve<K: Kernel<D>>(
@@ -431,32 +541,8 @@ impl<const D: usize> Solver<D> {
         let dim = D as f64;
         let faces = &self.faces;
         let pos = &p.pos;
-        let image_of = |i: usize, pair: Pair| -> (usize, Vector<D>) {
-            let j = pair.j as usize;
-            let xj = match pair.image {
-                0 => pos[j],
-                m => ctx.mirrors[m as usize - 1].reflect(pos[j]),
-            };
-            (j, pos[i] - xj)
-        };
-        // Number-density volumes of fluid particles; a wall particle's is its own `m/ρ`.
-        let w0 = k.w(0.0);
-        let vol: Vec<f64> = (0..p.len())
-            .into_par_iter()
-            .map(|i| {
-                let a = self.dof[i];
-                if a == NO_DOF {
-                    return p.mass[i] / p.rho[i];
-                }
-                let a = a as usize;
-                let mut s = w0;
-                for &pair in &self.pairs[self.start[a]..self.start[a + 1]] {
-                    let (_, rij) = image_of(i, pair);
-                    s += k.w(rij.norm());
-                }
-                1.0 / s
-            })
-            .collect();
+        let image_of = |i: usize, pair: Pair| separation(pos, ctx.mirrors, i, pair);
+        let vol = self.volumes(&k, p, ctx.mirrors);
         // Divergence rows: D_i v = Σ_b g_ib · v_b.
         let mu_of = |i: usize| self.viscosity[p.kind[i].index()];
         let beta_of = |i: usize, w: usize| -> f64 {
@@ -775,6 +861,22 @@ impl<const D: usize> Solver<D> {
         };
         Ok(())
     }
+}
+
+/// Neighbour `pair` of particle `i`: the neighbour's index and `x_i - x_j`, with `x_j`
+/// reflected across its mirror plane for an image.
+fn separation<const D: usize>(
+    pos: &[Vector<D>],
+    mirrors: &[Mirror],
+    i: usize,
+    pair: Pair,
+) -> (usize, Vector<D>) {
+    let j = pair.j as usize;
+    let xj = match pair.image {
+        0 => pos[j],
+        m => mirrors[m as usize - 1].reflect(pos[j]),
+    };
+    (j, pos[i] - xj)
 }
 
 /// Adds `s` times `b` to `a`.

@@ -2,6 +2,18 @@
 //! asserting any timing.
 
 use crate::harness::{col, expect_exit, scratch};
+use std::path::Path;
+
+/// The machine line, header and rows of a bench CSV.
+fn read_bench(path: &Path) -> (String, Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).expect("bench.csv is written");
+    let mut lines = text
+        .lines()
+        .map(|l| l.split(',').map(String::from).collect::<Vec<_>>());
+    let machine = text.lines().next().expect("a machine line").to_string();
+    let header = lines.nth(1).expect("a header");
+    (machine, header, lines.collect())
+}
 
 #[test]
 fn quick_bench_writes_every_case_with_the_machine_named() {
@@ -12,23 +24,12 @@ fn quick_bench_writes_every_case_with_the_machine_named() {
         &["bench", "--quick", "--out", out.to_str().unwrap()],
         0,
     );
-    let text = std::fs::read_to_string(&out).expect("bench.csv is written");
-    let mut lines = text.lines();
-    let machine = lines.next().expect("a machine line");
+    let (machine, header, rows) = read_bench(&out);
     assert!(
         machine.starts_with("# sphlab bench: ") && machine.contains("cores"),
         "{machine}"
     );
-    let header: Vec<String> = lines
-        .next()
-        .expect("a header")
-        .split(',')
-        .map(String::from)
-        .collect();
     assert_eq!(header, sphlab::bench::COLUMNS);
-    let rows: Vec<Vec<String>> = lines
-        .map(|l| l.split(',').map(String::from).collect())
-        .collect();
     assert!(rows.iter().all(|r| r.len() == header.len()));
     let get = |r: &Vec<String>, c: &str| r[col(&header, c)].clone();
     let count = |case: &str, method: &str| {
@@ -93,4 +94,32 @@ fn quick_bench_writes_every_case_with_the_machine_named() {
     for r in rows.iter().filter(|r| get(r, "case") != "stokes") {
         assert_eq!(get(r, "solver_unknowns"), "", "{r:?}");
     }
+}
+
+#[test]
+fn bench_case_runs_only_the_named_cases_and_refuses_unknown_ones() {
+    let dir = scratch("bench-case");
+    let out = dir.join("bench.csv");
+    let log = expect_exit(
+        &dir,
+        &[
+            "bench",
+            "--quick",
+            "--case",
+            "search",
+            "--case",
+            "standard",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        0,
+    );
+    let (_, header, rows) = read_bench(&out);
+    let cases: Vec<&String> = rows.iter().map(|r| &r[col(&header, "case")]).collect();
+    assert_eq!(cases, ["search", "search", "standard"], "{log}");
+    let refused = expect_exit(&dir, &["bench", "--case", "scalling"], 2);
+    assert!(
+        refused.contains("scalling") && refused.contains("stokes"),
+        "{refused}"
+    );
 }

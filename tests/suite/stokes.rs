@@ -99,6 +99,10 @@ fn stokes_definitions_are_checked_before_running() {
             BOX.replace("[run]", "stokes = { stabilization = -1.0 }\n[run]"),
             "method.stokes.stabilization",
         ),
+        (
+            BOX.replace("[run]", "stokes = { shifting = -2.0 }\n[run]"),
+            "method.stokes.shifting",
+        ),
     ] {
         assert_refused(&dir, &text, needle, "vk");
     }
