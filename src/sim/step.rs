@@ -145,8 +145,13 @@ impl<const D: usize> Simulation<D> {
         self.method.kernel.support_factor() * self.params.h
     }
 
-    /// Mean number of neighbours (self excluded) of fluid particles at the last evaluation.
+    /// Mean number of neighbours (self excluded) of fluid particles at the last evaluation;
+    /// with the creeping-flow solver, within the support in its neighbour lists (walls and
+    /// mirror images included).
     pub fn mean_neighbours(&self) -> f64 {
+        if let Some(solver) = &self.stokes {
+            return solver.mean_neighbours(&self.particles, &self.params.mirrors, self.support());
+        }
         let (mut s, mut n) = (0u64, 0u64);
         for (k, &c) in self.particles.kind.iter().zip(&self.neighbours) {
             if k.is_fluid() {

@@ -429,6 +429,25 @@ impl<const D: usize> Solver<D> {
         self.pattern = None;
     }
 
+    /// Mean number of neighbours (walls and mirror images included) within `support` of a
+    /// fluid particle, from the current lists; 0 before the first solve.
+    pub fn mean_neighbours(&self, p: &Particles<D>, mirrors: &[Mirror], support: f64) -> f64 {
+        let nf = self.particle_of.len();
+        if nf == 0 || self.built_at.len() != p.len() {
+            return 0.0;
+        }
+        let within: usize = (0..nf)
+            .map(|a| {
+                let i = self.particle_of[a] as usize;
+                self.pairs[self.start[a]..self.start[a + 1]]
+                    .iter()
+                    .filter(|&&pair| separation(&p.pos, mirrors, i, pair).1.norm() < support)
+                    .count()
+            })
+            .sum();
+        within as f64 / nf as f64
+    }
+
     /// Number-density volumes `V_i = 1/Σ_j W_ij` of the fluid particles (images across the
     /// mirror planes included); a wall particle's is its own `m/ρ`.
     fn volumes<K: Kernel<D>>(&self, k: &K, p: &Particles<D>, mirrors: &[Mirror]) -> Vec<f64> {
@@ -453,17 +472,19 @@ impl<const D: usize> Solver<D> {
     /// Particle shifting (Lind, Xu, Stansby & Rogers 2012, "Incompressible smoothed particle
     /// hydrodynamics for free-surface flows: a generalised diffusion-based algorithm for
     /// stability and validations for impulsive flows and propagating waves", J. Comput.
-    /// Phys. 231, eqs. 14-15, the Fickian form): every fluid particle moves by
+    /// Phys. 231; their Fickian form): every fluid particle moves by
     ///
     /// `δr_i = -A h |v_i| dt ∇C_i`, `∇C_i = Σ_j V_j ∇_i W_ij`,
     ///
     /// down the gradient of the particle concentration, towards a uniform spacing. Where a
     /// particle has a neighbour of another fluid kind the component along that kind's
     /// concentration gradient is removed, so no particle shifts across a material interface
-    /// (the flow alone carries it); at a free surface (`Σ_j V_j F_ij r_ij² < 0.75 d`, the
-    /// divergence of position falling from its bulk value `d`, Lind et al. 2012, sect. 3.3)
+    /// (the flow alone carries it); at a free surface (`Σ_j V_j F_ij r_ij² < 0.75 d`: the
+    /// divergence of position, Lind et al.'s surface indicator, falls from its bulk value `d`)
     /// the component along `∇C` is removed, so the surface does not spread. Neighbours
-    /// include wall particles and mirror images, so nothing is pushed into a wall.
+    /// include wall particles and mirror images, so nothing is pushed into a wall. The
+    /// shift scales with each particle's own displacement `|v| dt`, so a fluid at rest stays
+    /// put and the shifting vanishes with the time step.
     #[allow(clippy::too_many_arguments)]
     pub fn shift<K: Kernel<D>>(
         &mut self,

@@ -61,9 +61,22 @@ fn a_flat_layering_stays_at_rest_and_the_solver_reports_its_cost() {
         );
         assert!(r[col(&h, "solver_nonzeros")].parse::<f64>().unwrap() > unknowns);
         assert!(r[col(&h, "solver_seconds")].parse::<f64>().unwrap() >= 0.0);
+        // About π (2h)² / dx² = 21 neighbours at the default h = 1.3 dx, from the solver's
+        // own lists.
+        let neighbours: f64 = r[col(&h, "mean_neighbours")].parse().unwrap();
+        assert!((15.0..30.0).contains(&neighbours), "{neighbours}");
     }
     // Nothing moves, so the neighbour lists and the symbolic factorisation are reused.
     assert_eq!(rows.last().unwrap()[col(&h, "symbolic_reused")], "1");
+    // Particle shifting moves a particle by a multiple of its own displacement, so a layering
+    // at rest stays at rest with it too.
+    let shifted = BOX.replace(
+        "time_step = { cfl = { courant = 0.2, max_dt = 5.0 } }",
+        "time_step = { cfl = { courant = 0.2, max_dt = 5.0 } }\n\
+             stokes = { shifting = 6.0 }",
+    );
+    let (_, _, vrms) = run_vrms(&dir, &shifted);
+    assert!(vrms.iter().all(|&v| v < 0.1 * VRMS_LINEAR), "{vrms:?}");
     // The full weight of the dense layer against the buoyant one's density: the pressure now
     // carries a hydrostatic load, which the discrete gradient balances only to within a
     // spurious flow that then decays (measured at 40 particles per height: 7.9e-5 at the

@@ -251,7 +251,9 @@ fn quick_validation_meets_its_bounds_and_converges() {
     }
     // van Keken et al. 1997 case 1a, the quick target: the first vrms peak, its time
     // and the initial growth rate each within 20 % at the finest quick resolution (measured
-    // at 40 per height: -1.8 %, +5.5 %, +9.3 %); 1b and 1c complete.
+    // at 40 per height, with particle shifting: +1.4 %, -2.0 %, +10.8 %), and the peak and its
+    // time within the full target's 5 % (at 30 per height: +3.0 %, -3.2 %); 1b and 1c
+    // complete.
     for variant in ["1a", "1b", "1c"] {
         let s = t.series("van_keken", variant, "vrms_peak");
         assert_eq!(s.len(), 2, "van_keken/{variant}: {s:?} {stderr}");
@@ -260,6 +262,12 @@ fn quick_validation_meets_its_bounds_and_converges() {
         let s = t.series("van_keken", "1a", column);
         let fine = s.last().expect("two resolutions").1;
         assert!(fine.abs() < 0.2, "van_keken/1a {column}: {s:?}");
+        if column != "growth_rate_error" {
+            assert!(
+                s.iter().all(|p| p.1.abs() < 0.05),
+                "van_keken/1a {column}: {s:?}"
+            );
+        }
     }
     assert!(out.join("analysis/validation.md").is_file());
     assert!(out.join("analysis/convergence_dam_break.svg").is_file());
