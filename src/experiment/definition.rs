@@ -221,6 +221,20 @@ impl RunConfig {
                 self.scene.tag()
             ));
         }
+        let free_surface = matches!(
+            self.scene,
+            Scene::VanKeken { lid: false, .. } | Scene::Downbuilding { .. }
+        );
+        if stokes && free_surface && self.method.stokes_params().shifting > 0.0 {
+            return Err(format!(
+                "method.stokes.shifting = {} with scene.kind = \"{}\", which has a free \
+                 surface: shifting pushes the particles under a free surface outwards (measured \
+                 in down-building: mean density error 8 % -> 29 %); it is for closed boxes \
+                 (van_keken with its lid); set it to 0",
+                self.method.stokes_params().shifting,
+                self.scene.tag()
+            ));
+        }
         if stokes && !(self.physics.viscosity > 0.0) {
             return Err(format!(
                 "physics.viscosity must be > 0 with method.integrator = \"stokes\", got {}",

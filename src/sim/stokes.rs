@@ -479,10 +479,14 @@ impl<const D: usize> Solver<D> {
     /// down the gradient of the particle concentration, towards a uniform spacing. Where a
     /// particle has a neighbour of another fluid kind the component along that kind's
     /// concentration gradient is removed, so no particle shifts across a material interface
-    /// (the flow alone carries it); at a free surface (`Σ_j V_j F_ij r_ij² < 0.75 d`: the
-    /// divergence of position, Lind et al.'s surface indicator, falls from its bulk value `d`)
-    /// the component along `∇C` is removed, so the surface does not spread. Neighbours
-    /// include wall particles and mirror images, so nothing is pushed into a wall. The
+    /// (the flow alone carries it); where the neighbourhood is incomplete
+    /// (`Σ_j V_j F_ij r_ij² < 0.75 d`: the divergence of position, Lind et al.'s surface
+    /// indicator, falls from its bulk value `d`, at a void opened by the flow) the component
+    /// along `∇C` is removed, so a void's edge is not pushed into it. Neighbours include wall
+    /// particles and mirror images, so nothing is pushed into a wall. For closed boxes only:
+    /// under a free surface the particles just below it are pushed outwards (in down-building
+    /// the mean density error rose from 8 to 29 %), and definitions combining the two are
+    /// refused. The
     /// shift scales with each particle's own displacement `|v| dt`, so a fluid at rest stays
     /// put and the shifting vanishes with the time step.
     #[allow(clippy::too_many_arguments)]

@@ -116,6 +116,11 @@ fn stokes_definitions_are_checked_before_running() {
             BOX.replace("[run]", "stokes = { shifting = -2.0 }\n[run]"),
             "method.stokes.shifting",
         ),
+        (
+            BOX.replace("[run]", "stokes = { shifting = 6.0 }\n[run]")
+                .replace("amplitude = 0.0", "amplitude = 0.0\nlid = false"),
+            "free surface",
+        ),
     ] {
         assert_refused(&dir, &text, needle, "vk");
     }
