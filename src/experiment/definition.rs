@@ -225,13 +225,13 @@ impl RunConfig {
             self.scene,
             Scene::VanKeken { lid: false, .. } | Scene::Downbuilding { .. }
         );
-        if stokes && free_surface && self.method.stokes_params().shifting > 0.0 {
+        let shifting = self.method.stokes_params().shifting;
+        if stokes && free_surface && shifting > 0.0 {
             return Err(format!(
-                "method.stokes.shifting = {} with scene.kind = \"{}\", which has a free \
-                 surface: shifting pushes the particles under a free surface outwards (measured \
-                 in down-building: mean density error 8 % -> 29 %); it is for closed boxes \
-                 (van_keken with its lid); set it to 0",
-                self.method.stokes_params().shifting,
+                "method.stokes.shifting = {shifting} with scene.kind = \"{}\", which has a \
+                 free surface: shifting pushes the particles under a free surface outwards \
+                 (measured in down-building: mean density error 8 % -> 29 %); it is for closed \
+                 boxes (van_keken with its lid); set it to 0",
                 self.scene.tag()
             ));
         }

@@ -123,9 +123,10 @@ pub struct Stokes {
     /// 0 turns it off. Default 0. The creeping flow is solved afresh from the positions at
     /// every step, so a lattice sheared out of shape changes the operators: without shifting
     /// van Keken 1a's first peak drifts from the benchmark as the resolution rises (peak
-    /// -0.5 / -3.8 % and its time +3.9 / +5.3 % at 40 / 60 particles per height), with
-    /// `A = 8` it converges to it (+2.8 / +2.0 / +1.3 % at -2.4 / -1.8 / -1.7 % at 40 / 60 /
-    /// 80 per height); `A = 16` overshoots and the run becomes unstable.
+    /// -0.5 / -3.6 / -7.4 % and its time +4.0 / +5.4 / +9.0 % at 40 / 60 / 80 particles per
+    /// height), with `A = 6` it stays close (+1.4 / +0.3 / -0.8 % at -2.0 / -0.9 / -0.3 %;
+    /// a smaller drift remains); `A = 11` spoils the peak at 60 per height and `A = 16`
+    /// blows up. For closed boxes only (see [`Solver::shift`]).
     #[serde(default)]
     pub shifting: f64,
 }
@@ -486,10 +487,8 @@ impl<const D: usize> Solver<D> {
     /// particles and mirror images, so nothing is pushed into a wall. For closed boxes only:
     /// under a free surface the particles just below it are pushed outwards (in down-building
     /// the mean density error rose from 8 to 29 %), and definitions combining the two are
-    /// refused. The
-    /// shift scales with each particle's own displacement `|v| dt`, so a fluid at rest stays
-    /// put and the shifting vanishes with the time step.
-    #[allow(clippy::too_many_arguments)]
+    /// refused. The shift scales with each particle's own displacement `|v| dt`, so a fluid
+    /// at rest stays put and the shifting vanishes with the time step.
     pub fn shift<K: Kernel<D>>(
         &mut self,
         k: K,

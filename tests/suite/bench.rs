@@ -7,12 +7,11 @@ use std::path::Path;
 /// The machine line, header and rows of a bench CSV.
 fn read_bench(path: &Path) -> (String, Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).expect("bench.csv is written");
-    let mut lines = text
-        .lines()
-        .map(|l| l.split(',').map(String::from).collect::<Vec<_>>());
-    let machine = text.lines().next().expect("a machine line").to_string();
-    let header = lines.nth(1).expect("a header");
-    (machine, header, lines.collect())
+    let mut lines = text.lines();
+    let machine = lines.next().expect("a machine line").to_string();
+    let mut rows = lines.map(|l| l.split(',').map(String::from).collect::<Vec<_>>());
+    let header = rows.next().expect("a header");
+    (machine, header, rows.collect())
 }
 
 #[test]
