@@ -102,7 +102,8 @@ SERIES_INFO = {
         "Stokes Rayleigh-Taylor: v_rms, first peak of van Keken et al. (1997) case 1a",
         "t (dimensionless, velocity scale Δρ g H² / η = 1)",
         "v_rms (dimensionless)",
-        "van Keken et al. (1997), HS 81x81: first peak",
+        "van Keken et al. (1997) HS 81x81 first peak, and every tenth point of the"
+        " reference solution (analysis/van_keken_reference.py)",
     ),
     "spike_he1999": SeriesInfo(
         "Rayleigh-Taylor: spike front, He et al. (1999)",

@@ -35,12 +35,14 @@
 //!   diagnostic (its largest value, when `vrms` later falls below 90 % of it, so that the
 //!   initial transient does not count; for 1a within the run's t <= 800 this is the
 //!   benchmark's first peak), refined by a parabola through the three points around it, and
-//!   `growth_rate`,
-//!   the least-squares slope of `ln vrms` over `t <= t_peak / 4` (the linear phase, where
-//!   `vrms ∝ e^(σt)`). Errors against the benchmark's 0.0030916 at t = 208.99 (its finest
-//!   code, HS 81x81) and the theoretical growth rate 0.01094019, for the isoviscous case
-//!   (`viscosity_ratio = 1`) only: the reference data hold no numbers for 1b and 1c, whose
-//!   rows carry the measured values. Primary: the largest of the three errors.
+//!   `growth_rate`, the initial growth rate `d ln vrms / dt` at t = 0 from a quadratic
+//!   least-squares fit of `ln vrms` over `t <= t_peak / 4` (see [`fit_initial_growth`]).
+//!   Errors against the benchmark's 0.0030916 at t = 208.99 (its finest code, HS 81x81) and
+//!   the theoretical growth rate 0.01094019, and `vrms_curve_error`, the RMS relative error
+//!   of `vrms(t)` against the reference solution of `analysis/van_keken_reference.py`
+//!   (t <= 320), for the isoviscous case (`viscosity_ratio = 1`) only: the reference data
+//!   hold no numbers for 1b and 1c, whose rows carry the measured values. Primary: the
+//!   largest of the peak, peak-time and growth-rate errors.
 
 pub mod reference;
 
@@ -133,7 +135,7 @@ pub struct Quick {
 }
 
 /// The error columns of `validation.csv`, in order.
-pub const ERROR_COLUMNS: [&str; 13] = [
+pub const ERROR_COLUMNS: [&str; 14] = [
     "bottom_pressure_error",
     "pressure_rms_error",
     "density_error",
@@ -147,6 +149,7 @@ pub const ERROR_COLUMNS: [&str; 13] = [
     "energy_drift_error",
     "vrms_peak_error",
     "t_peak_error",
+    "vrms_curve_error",
 ];
 
 /// Measured values of `validation.csv` (van Keken case), after the error columns.
@@ -164,7 +167,7 @@ pub struct Row {
     /// Fluid particles.
     pub n_particles: String,
     /// Values of [`ERROR_COLUMNS`].
-    pub errors: [Option<f64>; 13],
+    pub errors: [Option<f64>; 14],
     /// Values of [`VALUE_COLUMNS`].
     pub values: [Option<f64>; 3],
     /// The case's headline metric.
@@ -446,7 +449,7 @@ fn evaluate(
         method,
         resolution: length(&cfg.scene) / spacing,
         n_particles: summary_value(outcome, "n_fluid"),
-        errors: [None; 13],
+        errors: [None; 14],
         values: [None; 3],
         primary_error: None,
         wall_time_s: summary_value(outcome, "wall_time_s"),
@@ -615,21 +618,26 @@ fn evaluate(
         (Case::VanKeken, Scene::VanKeken { .. }) => {
             let vrms: Vec<(f64, f64)> = series.pairs("vrms").collect();
             let peak = main_peak(&vrms);
-            let growth = peak.and_then(|(t, _)| fit_exponential_growth(&vrms, 0.25 * t));
+            let growth = peak.and_then(|(t, _)| fit_initial_growth(&vrms, 0.25 * t));
             row.values = [peak.map(|p| p.1), peak.map(|p| p.0), growth];
             let r = reference::VAN_KEKEN_1A;
             let rel = |x: Option<f64>, r: f64| x.map(|x| (x - r).abs() / r);
+            // The curve, with the benchmark's first peak and every tenth point of the
+            // reference solution marked for 1a.
+            let mut marked = Vec::new();
             if cfg.physics.viscosity_ratio == 1.0 {
                 set("vrms_peak_error", rel(peak.map(|p| p.1), r.vrms_peak));
                 set("t_peak_error", rel(peak.map(|p| p.0), r.t_peak));
                 set("growth_rate_error", rel(growth, r.growth_rate));
+                let curve = reference::points(reference::VAN_KEKEN_1A_CURVE, "t", "vrms");
+                set(
+                    "vrms_curve_error",
+                    rms_relative_error(&vrms, &curve, f64::INFINITY, 0.0),
+                );
+                marked.extend(curve.iter().step_by(10));
+                marked.push((r.t_peak, r.vrms_peak));
+                marked.sort_by(|a, b| a.0.total_cmp(&b.0));
             }
-            // The curve, with the benchmark's first peak as the reference point for 1a.
-            let marked: Vec<(f64, f64)> = if cfg.physics.viscosity_ratio == 1.0 {
-                vec![(r.t_peak, r.vrms_peak)]
-            } else {
-                Vec::new()
-            };
             compare(
                 "vrms_van_keken",
                 &vrms,
@@ -696,15 +704,58 @@ pub fn main_peak(curve: &[(f64, f64)]) -> Option<(f64, f64)> {
     Some((tv, yv.max(y1)))
 }
 
-/// Growth rate σ of `y ∝ e^(σ t)`: the least-squares slope of `ln y` over the points with
-/// `t <= t_max` (at least three, all positive).
-pub fn fit_exponential_growth(curve: &[(f64, f64)], t_max: f64) -> Option<f64> {
+/// Initial growth rate `σ0 = d ln y / dt` at the first point `t0`: the linear coefficient of
+/// the least-squares quadratic `ln y ≈ c0 + σ0 (t - t0) + c2 (t - t0)²` over the points with
+/// `t <= t_max` (at least four, all positive). The quadratic term takes up the acceleration
+/// of a growth that is not purely exponential, which a straight line through `ln y` would
+/// fold into its slope: on the reference solution of van Keken 1a
+/// ([`reference::VAN_KEKEN_1A_CURVE`]) over `t <= t_peak / 4` the straight line gives
+/// 0.011384 (+4.1 % on linear theory's 0.01094019), this 0.010918 (-0.2 %).
+pub fn fit_initial_growth(curve: &[(f64, f64)], t_max: f64) -> Option<f64> {
+    let t0 = curve.first()?.0;
     let pts: Vec<(f64, f64)> = curve
         .iter()
         .filter(|p| p.0 <= t_max && p.1 > 0.0)
-        .map(|&(t, y)| (t, y.ln()))
+        .map(|&(t, y)| (t - t0, y.ln()))
         .collect();
-    runner::least_squares_slope(&pts)
+    let span = pts.iter().map(|p| p.0.abs()).fold(0.0, f64::max);
+    if pts.len() < 4 || !(span > 0.0) {
+        return None;
+    }
+    // Normal equations in s = (t - t0) / span, for conditioning.
+    let mut a = [[0.0f64; 3]; 3];
+    let mut b = [0.0f64; 3];
+    for &(t, ly) in &pts {
+        let s = t / span;
+        let basis = [1.0, s, s * s];
+        for r in 0..3 {
+            b[r] += basis[r] * ly;
+            for c in 0..3 {
+                a[r][c] += basis[r] * basis[c];
+            }
+        }
+    }
+    solve3(a, b).map(|c| c[1] / span)
+}
+
+/// The solution of the 3x3 system `a x = b` by Cramer's rule; `None` when `a` is singular.
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |m: &[[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(&a);
+    if !(d.abs() > 0.0) {
+        return None;
+    }
+    Some(std::array::from_fn(|c| {
+        let mut m = a;
+        for r in 0..3 {
+            m[r][c] = b[r];
+        }
+        det(&m) / d
+    }))
 }
 
 /// [`rms_relative_error`] of `simulated` against `reference`; also appends the simulated

@@ -5,9 +5,7 @@
 use crate::harness::{col, expect_exit, read_csv, scratch, write};
 use sphlab::sim::eos::EquationOfState;
 use sphlab::sim::method::Eos;
-use sphlab::validation::{
-    fit_cosh_growth, fit_exponential_growth, interpolate, main_peak, reference,
-};
+use sphlab::validation::{fit_cosh_growth, fit_initial_growth, interpolate, main_peak, reference};
 use std::path::Path;
 
 #[test]
@@ -56,6 +54,8 @@ fn reference_data_parse_with_their_sources() {
         (reference::KOSHIZUKA_OKA_FRONT, "T", "Z", 9),
         (reference::HE_1999, "t_star", "y_bubble", 10),
         (reference::HE_1999, "t_star", "y_spike", 10),
+        (reference::VAN_KEKEN_1A_CURVE, "t", "vrms", 321),
+        (reference::VAN_KEKEN_1A_CURVE, "t", "amplitude", 321),
     ] {
         assert!(text.starts_with("# "), "the source line comes first");
         let points = reference::points(text, x, y);
@@ -89,7 +89,7 @@ fn interpolation_and_cosh_growth_fit_are_exact_on_exact_data() {
 }
 
 #[test]
-fn vrms_peak_and_exponential_growth_are_exact_on_exact_data() {
+fn vrms_peak_and_initial_growth_are_exact_on_exact_data() {
     // A parabola sampled off its vertex (t = 10.3, y = 2): the parabola through the three
     // samples around the maximum is the curve itself.
     let curve: Vec<(f64, f64)> = (0..30)
@@ -110,17 +110,48 @@ fn vrms_peak_and_exponential_growth_are_exact_on_exact_data() {
     bumped.extend(curve.iter().map(|&(t, y)| (t + 3.0, y)));
     let (t, _) = main_peak(&bumped).expect("a peak");
     assert!((t - 13.3).abs() < 1e-9, "{t}");
+    // The initial growth rate: exact on an exponential, and on a growth that accelerates
+    // (ln y quadratic in t), whose straight-line slope would be too steep.
     let sigma = 0.01094;
     let growth: Vec<(f64, f64)> = (0..50)
         .map(|i| (5.0 * i as f64, 3e-4 * (sigma * 5.0 * i as f64).exp()))
         .collect();
-    let fit = fit_exponential_growth(&growth, 100.0).expect("21 points");
+    let fit = fit_initial_growth(&growth, 100.0).expect("21 points");
     assert!((fit - sigma).abs() < 1e-12, "{fit}");
+    let accelerating: Vec<(f64, f64)> = (0..21)
+        .map(|i| {
+            let t = 2.0 + 2.5 * i as f64;
+            let s = t - 2.0;
+            (t, (-8.0 + sigma * s + 2e-5 * s * s).exp())
+        })
+        .collect();
+    let fit = fit_initial_growth(&accelerating, 100.0).expect("21 points");
+    assert!((fit - sigma).abs() < 1e-10, "{fit}");
     assert_eq!(
-        fit_exponential_growth(&growth, 5.0),
+        fit_initial_growth(&growth, 10.0),
         None,
-        "two points are too few"
+        "three points are too few"
     );
+}
+
+#[test]
+fn the_van_keken_reference_solution_meets_the_benchmark() {
+    // The curve of analysis/van_keken_reference.py, compiled in: its first peak lies within
+    // 0.1 % of the benchmark's (HS 81x81) and its time within 0.3 %, and the initial growth
+    // rate measured on it as sphlab validate measures a run's lies within 0.5 % of linear
+    // theory (a straight line through ln vrms over the same span gives +4.1 %).
+    let curve = reference::points(reference::VAN_KEKEN_1A_CURVE, "t", "vrms");
+    let r = reference::VAN_KEKEN_1A;
+    let (t, v) = main_peak(&curve).expect("the curve peaks and falls");
+    assert!((v / r.vrms_peak - 1.0).abs() < 1e-3, "peak {v}");
+    assert!((t / r.t_peak - 1.0).abs() < 3e-3, "at {t}");
+    let growth = fit_initial_growth(&curve, 0.25 * t).expect("the early curve");
+    assert!(
+        (growth / r.growth_rate - 1.0).abs() < 5e-3,
+        "growth {growth}"
+    );
+    // vrms at t = 0 is linear theory's (analysis/van_keken_linear.py).
+    assert!((curve[0].1 / 1.853e-4 - 1.0).abs() < 1e-3, "{:?}", curve[0]);
 }
 
 /// The rows of validation.csv as (case, method, resolution, column value) lookups.
