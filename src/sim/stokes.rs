@@ -37,10 +37,11 @@
 //! Accuracy: the viscous operator's derivation assumes the kernel moments of a full,
 //! isotropic support; on a square lattice the fourth moment `Σ V F x²y²/r²` is 20 % below
 //! its isotropic 1/4 at `h = 1.3 dx` and 4 % below at `h = 2 dx`, so this solver wants
-//! `h_factor = 2`. Measured in van Keken 1a at t = 0, as the projection of the flow on linear
-//! theory's: with a constant reference density 0.80 at 1.3 dx, 0.99 at 1.6 dx, 0.97 at 2 dx;
-//! with the smoothed layer mean 1.006-1.010 at 1.6 dx and 1.001-1.010 at 2 dx (40-80
-//! particles per height). Later, at 1.6 dx, vrms dips whenever rows of the sheared lattice
+//! `h_factor = 2`. Measured in van Keken 1a at t = 0 (with the bounded wall extrapolation
+//! described under Boundaries), as the projection of the flow on linear theory's: with a
+//! constant reference density 0.80 at 1.3 dx, 0.99 at 1.6 dx, 0.97 at 2 dx; with the
+//! smoothed layer mean 1.006-1.010 at 1.6 dx and 1.001-1.010 at 2 dx (40-80 particles per
+//! height). Later, at 1.6 dx, vrms dips whenever rows of the sheared lattice
 //! pass each other (a 20 % dip at t = 130-150), which it does not at 2 dx.
 //!
 //! Buoyancy: each particle weighs `(ρ_k - ρ̄(y)) g V` against the horizontally averaged
@@ -48,8 +49,15 @@
 //! reference density.
 //!
 //! Boundaries: wall particles are no-slip with the velocity extrapolation of Morris et al.
-//! (1997), `v_w = -(d_w/d_i) v_i`, i.e. `v_i - v_w = β v_i` with `β = min(1 + d_w/d_i, 1.5)` and
-//! `d` the distances to the wall face; mirror planes are free-slip: every particle within
+//! (1997), `v_w = -(d_w/d_i) v_i`, i.e. `v_i - v_w = β v_i` with `β = 1 + d_w/d_i` and `d` the
+//! distances to the wall face (`d_i` at least `h/20`): exact for a shear flow that vanishes on
+//! the face. Morris et al. bound β by 1.5 for their explicit time stepping; the implicit solve
+//! needs no bound, and the bound weakens the wall (every wall particle beyond the first layer
+//! is held at 1.5): measured against the reference solution of van Keken 1a at t = 0
+//! (`analysis/van_keken_reference.py`), the buoyant layer between the floor and the interface
+//! flowed 11 / 5.5 / 3.3 % fast with it at 40 / 60 / 80 particles per height and flows
+//! 1.2 / 0.0 / -0.2 % off without it, and the initial growth rate fell from +8.0 / +4.8 / +4.6
+//! to +2.8 / +1.5 % (40 / 60). Mirror planes are free-slip: every particle within
 //! reach of a plane has an image across it with the normal velocity reversed (exact for a
 //! flow symmetric about the plane, as in the van Keken et al. 1997 benchmark). A free
 //! surface needs no condition: the sums simply end there.
@@ -107,7 +115,8 @@ pub struct Stokes {
     /// flow, only a hydrostatic pressure, so this changes the pressure, not the flow, of the
     /// continuous problem (in a closed box); discretely it spares the pressure gradient a
     /// hydrostatic load it balances poorly. Measured in van Keken 1a at t = 0 (mode
-    /// coefficient: the flow's projection on linear theory's): the full weight drives a
+    /// coefficient: the flow's projection on linear theory's; with the bounded wall
+    /// extrapolation of before, see the module's Boundaries): the full weight drives a
     /// spurious vrms of 0.013, 70 times the true flow; a constant reference of 1005 gives
     /// 1.04 with a 20 % residual; bins one spacing high, without smoothing, 0.95-1.27
     /// depending on resolution; the smoothed mean 1.0007-1.010 with a 4-8 % residual.
@@ -122,11 +131,11 @@ pub struct Stokes {
     /// each step every fluid particle moves by `-A h |v| dt ∇C` towards a uniform spacing;
     /// 0 turns it off. Default 0. The creeping flow is solved afresh from the positions at
     /// every step, so a lattice sheared out of shape changes the operators: without shifting
-    /// van Keken 1a's first peak drifts from the benchmark as the resolution rises (peak
-    /// -0.5 / -3.6 / -7.4 % and its time +4.0 / +5.4 / +9.0 % at 40 / 60 / 80 particles per
-    /// height), with `A = 6` it stays close (+1.4 / +0.3 / -0.8 % at -2.0 / -0.9 / -0.3 %;
-    /// a smaller drift remains); `A = 11` spoils the peak at 60 per height and `A = 16`
-    /// blows up. For closed boxes only (see [`Solver::shift`]).
+    /// van Keken 1a's first peak falls away from the benchmark as the resolution rises (peak
+    /// -5.5 / -7.6 % and its time +5.1 / +7.1 % at 40 / 60 particles per height), with
+    /// `A = 6` it stays close (-3.3 / -2.0 / -2.1 % at +1.0 / +0.1 / +0.4 % at 40 / 60 / 80);
+    /// with the earlier, bounded wall extrapolation `A = 11` spoiled the peak at 60 per
+    /// height and `A = 16` blew up. For closed boxes only (see [`Solver::shift`]).
     #[serde(default)]
     pub shifting: f64,
 }
@@ -569,10 +578,11 @@ impl<const D: usize> Solver<D> {
         let vol = self.volumes(&k, p, ctx.mirrors);
         // Divergence rows: D_i v = Σ_b g_ib · v_b.
         let mu_of = |i: usize| self.viscosity[p.kind[i].index()];
+        let nearest = 0.05 * ctx.h;
         let beta_of = |i: usize, w: usize| -> f64 {
             let (dw, face) = self.wall_face[w];
             match faces.get(face) {
-                Some(f) => (1.0 + dw / f.distance(pos[i]).max(1e-12)).min(1.5),
+                Some(f) => 1.0 + dw / f.distance(pos[i]).max(nearest),
                 None => 1.0,
             }
         };

@@ -148,8 +148,9 @@ fn the_first_solve_of_van_keken_1a_matches_linear_theory() {
         .unwrap_or_else(|| panic!("{text}"));
     assert!((printed / VRMS_LINEAR - 1.0).abs() < 1e-6, "{text}");
     // The default case 1a at 40 particles per height with h = 2 dx: the fitted lattice and
-    // the layer-mean weight give the linear flow within 1.3 % (measured 1.8771e-4; 1.0 %
-    // above at 80 per height). The staircase lattice (`fitted = false`) starts 37 % fast.
+    // the layer-mean weight give the linear flow within 3.5 %, closer at 60 per height
+    // (measured -3.1 % and -2.4 %; -2.0 / -1.6 % at 80 / 100: the error falls like h). The
+    // staircase lattice (`fitted = false`) starts 37 % fast.
     let case = BOX
         .replace("spacing = 0.05\namplitude = 0.0", "spacing = 0.025")
         .replace(
@@ -159,8 +160,108 @@ fn the_first_solve_of_van_keken_1a_matches_linear_theory() {
         .replace("end_time = 20.0", "end_time = 1.0");
     let (_, _, vrms) = run_vrms(&dir, &case);
     let error = vrms[0] / VRMS_LINEAR - 1.0;
-    assert!(error.abs() < 0.03, "vrms {} ({error:+.3})", vrms[0]);
+    assert!(error.abs() < 0.035, "vrms {} ({error:+.3})", vrms[0]);
+    let finer = case.replace("spacing = 0.025", "spacing = 0.016667");
+    let (_, _, vrms) = run_vrms(&dir, &finer);
+    let finer_error = vrms[0] / VRMS_LINEAR - 1.0;
+    assert!(
+        finer_error.abs() < error.abs(),
+        "{error:+.4} at 40, {finer_error:+.4} at 60 per height"
+    );
     let staircase = case.replace("spacing = 0.025", "spacing = 0.025\nfitted = false");
     let (_, _, vrms) = run_vrms(&dir, &staircase);
     assert!(vrms[0] > 1.2 * VRMS_LINEAR, "vrms {}", vrms[0]);
+}
+
+/// Linear theory of van Keken 1a (as `analysis/van_keken_linear.py`): the stream function
+/// `ψ = f(y) sin(kx)` with `f = (a + b y) cosh ky + (c + d y) sinh ky` in each layer, `f` and
+/// `f'` zero on both walls, `f`, `f'`, `f''` continuous at `y0` and `f'''` jumping by
+/// `(Δρ g / η) A k`. Returns the vertical velocity `v = -k f(y) cos(kx)` at `(x, y)`.
+fn linear_vertical_velocity(x: f64, y: f64) -> f64 {
+    let (width, height, y0, amplitude) = (0.9142, 1.0, 0.2, 0.02);
+    let k = std::f64::consts::PI / width;
+    // Row n: the n-th derivatives of cosh, y cosh, sinh, y sinh at y.
+    let basis = |y: f64| -> [[f64; 4]; 4] {
+        let (ch, sh) = ((k * y).cosh(), (k * y).sinh());
+        let dc = |n: usize| k.powi(n as i32) * if n % 2 == 0 { ch } else { sh };
+        let ds = |n: usize| k.powi(n as i32) * if n % 2 == 0 { sh } else { ch };
+        std::array::from_fn(|n| {
+            let lower = |d: &dyn Fn(usize) -> f64| if n > 0 { n as f64 * d(n - 1) } else { 0.0 };
+            [dc(n), y * dc(n) + lower(&dc), ds(n), y * ds(n) + lower(&ds)]
+        })
+    };
+    let mut m = [[0.0f64; 9]; 8];
+    let (bottom, top, mid) = (basis(0.0), basis(height), basis(y0));
+    for c in 0..4 {
+        m[0][c] = bottom[0][c];
+        m[1][c] = bottom[1][c];
+        m[2][4 + c] = top[0][c];
+        m[3][4 + c] = top[1][c];
+        for n in 0..4 {
+            m[4 + n][c] = mid[n][c];
+            m[4 + n][4 + c] = -mid[n][c];
+        }
+    }
+    m[7][8] = amplitude * k / (height * height);
+    // Gaussian elimination with partial pivoting on the augmented matrix.
+    for col in 0..8 {
+        let pivot = (col..8)
+            .max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()))
+            .unwrap();
+        m.swap(col, pivot);
+        for row in 0..8 {
+            if row != col {
+                let f = m[row][col] / m[col][col];
+                for c in col..9 {
+                    m[row][c] -= f * m[col][c];
+                }
+            }
+        }
+    }
+    let coeff: Vec<f64> = (0..8).map(|r| m[r][8] / m[r][r]).collect();
+    let layer = if y < y0 { &coeff[..4] } else { &coeff[4..] };
+    let f: f64 = (0..4).map(|c| basis(y)[0][c] * layer[c]).sum();
+    -k * f * (k * x).cos()
+}
+
+#[test]
+fn the_no_slip_floor_holds_the_buoyant_layer_of_van_keken_1a() {
+    // The first solve at 40 particles per height, projected on linear theory's vertical
+    // velocity over the buoyant layer's particles more than two spacings below the interface
+    // (the drainage the diapir feeds on). Morris et al.'s bound on the wall extrapolation
+    // (β <= 1.5) let this layer flow 11 % fast; the full extrapolation gives 1.012 (and
+    // 1.000 at 60 per height).
+    let scene: sphlab::scene::Scene =
+        toml::from_str("kind = \"van_keken\"\nspacing = 0.025").unwrap();
+    let method: sphlab::sim::method::Method =
+        toml::from_str("integrator = \"stokes\"\nh_factor = 2.0").unwrap();
+    let physics: sphlab::physics::Physics =
+        toml::from_str("gravity = [0.0, -10.0]\nrest_density = 1000.0\nviscosity = 0.1").unwrap();
+    let s = sphlab::setup::build(
+        &scene,
+        &method,
+        &physics,
+        &sphlab::sim::stability::Limits::default(),
+        1,
+    );
+    let p = &s.sim.particles;
+    let (mut vw, mut ww) = (0.0, 0.0);
+    for i in 0..p.len() {
+        let (x, y) = (p.pos[i][0], p.pos[i][1]);
+        let interface = 0.2 + 0.02 * (std::f64::consts::PI * x / 0.9142).cos();
+        if p.kind[i].is_fluid() && p.kind[i].index() == 0 && y < interface - 0.05 {
+            let w = linear_vertical_velocity(x, y);
+            vw += p.vel[i][1] * w;
+            ww += w * w;
+        }
+    }
+    let ratio = vw / ww;
+    assert!(
+        (ratio - 1.0).abs() < 0.04,
+        "buoyant layer at {ratio:.4} of linear theory"
+    );
+    // The reference itself: linear theory's interface velocity is the growth rate times the
+    // amplitude (0.01094019 x 0.02).
+    let growth = linear_vertical_velocity(0.0, 0.2) / 0.02;
+    assert!((growth / 0.01094019 - 1.0).abs() < 1e-6, "{growth}");
 }

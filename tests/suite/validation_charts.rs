@@ -18,8 +18,8 @@ use std::process::{Command, Output};
 const VALIDATION_HEADER: &str = "case,method,resolution,n_particles,bottom_pressure_error,\
 pressure_rms_error,density_error,front_rms_error,koshizuka_front_rms_error,\
 residual_height_rms_error,bubble_error,spike_error,growth_rate_error,mass_error,\
-energy_drift_error,vrms_peak_error,t_peak_error,vrms_peak,t_peak,growth_rate,primary_error,\
-wall_time_s,particle_steps_per_s,run_id,status,spacing,quick";
+energy_drift_error,vrms_peak_error,t_peak_error,vrms_curve_error,vrms_peak,t_peak,growth_rate,\
+primary_error,wall_time_s,particle_steps_per_s,run_id,status,spacing,quick";
 
 /// Resolutions of every method with a resolution study.
 const RESOLUTIONS: [u32; 3] = [20, 40, 80];
