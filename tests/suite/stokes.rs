@@ -183,8 +183,8 @@ fn linear_vertical_velocity(x: f64, y: f64) -> f64 {
     // Row n: the n-th derivatives of cosh, y cosh, sinh, y sinh at y.
     let basis = |y: f64| -> [[f64; 4]; 4] {
         let (ch, sh) = ((k * y).cosh(), (k * y).sinh());
-        let dc = |n: usize| k.powi(n as i32) * if n % 2 == 0 { ch } else { sh };
-        let ds = |n: usize| k.powi(n as i32) * if n % 2 == 0 { sh } else { ch };
+        let dc = |n: usize| k.powi(n as i32) * if n.is_multiple_of(2) { ch } else { sh };
+        let ds = |n: usize| k.powi(n as i32) * if n.is_multiple_of(2) { sh } else { ch };
         std::array::from_fn(|n| {
             let lower = |d: &dyn Fn(usize) -> f64| if n > 0 { n as f64 * d(n - 1) } else { 0.0 };
             [dc(n), y * dc(n) + lower(&dc), ds(n), y * ds(n) + lower(&ds)]
@@ -209,11 +209,12 @@ fn linear_vertical_velocity(x: f64, y: f64) -> f64 {
             .max_by(|&a, &b| m[a][col].abs().total_cmp(&m[b][col].abs()))
             .unwrap();
         m.swap(col, pivot);
-        for row in 0..8 {
+        let pivot_row = m[col];
+        for (row, r) in m.iter_mut().enumerate() {
             if row != col {
-                let f = m[row][col] / m[col][col];
-                for c in col..9 {
-                    m[row][c] -= f * m[col][c];
+                let f = r[col] / pivot_row[col];
+                for (a, b) in r.iter_mut().zip(&pivot_row).skip(col) {
+                    *a -= f * b;
                 }
             }
         }
