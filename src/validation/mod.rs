@@ -718,7 +718,7 @@ pub fn fit_initial_growth(curve: &[(f64, f64)], t_max: f64) -> Option<f64> {
         .filter(|p| p.0 <= t_max && p.1 > 0.0)
         .map(|&(t, y)| (t - t0, y.ln()))
         .collect();
-    let span = pts.iter().map(|p| p.0.abs()).fold(0.0, f64::max);
+    let span = pts.iter().map(|p| p.0).fold(0.0, f64::max);
     if pts.len() < 4 || !(span > 0.0) {
         return None;
     }

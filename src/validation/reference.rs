@@ -18,9 +18,10 @@ pub const HE_1999: &str =
 pub const VAN_KEKEN_1997: &str =
     include_str!("../../experiments/validation/data/van_keken_1997_rayleigh_taylor.csv");
 
-/// van Keken et al. (1997), case 1a: `vrms(t)` and the interface's amplitude for t = 0..320
-/// from a solver independent of SPH (`analysis/van_keken_reference.py`: Fourier modes across
-/// the box, finite differences in height, a marker chain for the interface); its first peak,
+/// van Keken et al. (1997), case 1a: `vrms(t)` and the interface's amplitude, crest and
+/// trough for t = 0..320 from a solver independent of SPH (`analysis/van_keken_reference.py`:
+/// Fourier modes across the box, finite differences in height, a marker chain for the
+/// interface); its first peak,
 /// 0.0030939 at t = 208.40, lies within 0.1 % and 0.3 % of the benchmark's.
 pub const VAN_KEKEN_1A_CURVE: &str =
     include_str!("../../experiments/validation/data/van_keken_1a_reference_curve.csv");

@@ -176,12 +176,13 @@ fn the_first_solve_of_van_keken_1a_matches_linear_theory() {
 /// Linear theory of van Keken 1a (as `analysis/van_keken_linear.py`): the stream function
 /// `ψ = f(y) sin(kx)` with `f = (a + b y) cosh ky + (c + d y) sinh ky` in each layer, `f` and
 /// `f'` zero on both walls, `f`, `f'`, `f''` continuous at `y0` and `f'''` jumping by
-/// `(Δρ g / η) A k`. Returns the vertical velocity `v = -k f(y) cos(kx)` at `(x, y)`.
-fn linear_vertical_velocity(x: f64, y: f64) -> f64 {
+/// `(Δρ g / η) A k`. Solves for the coefficients once and returns the vertical velocity
+/// `v(x, y) = -k f(y) cos(kx)`.
+fn linear_vertical_velocity() -> impl Fn(f64, f64) -> f64 {
     let (width, height, y0, amplitude) = (0.9142, 1.0, 0.2, 0.02);
     let k = std::f64::consts::PI / width;
     // Row n: the n-th derivatives of cosh, y cosh, sinh, y sinh at y.
-    let basis = |y: f64| -> [[f64; 4]; 4] {
+    let basis = move |y: f64| -> [[f64; 4]; 4] {
         let (ch, sh) = ((k * y).cosh(), (k * y).sinh());
         let dc = |n: usize| k.powi(n as i32) * if n.is_multiple_of(2) { ch } else { sh };
         let ds = |n: usize| k.powi(n as i32) * if n.is_multiple_of(2) { sh } else { ch };
@@ -220,9 +221,11 @@ fn linear_vertical_velocity(x: f64, y: f64) -> f64 {
         }
     }
     let coeff: Vec<f64> = (0..8).map(|r| m[r][8] / m[r][r]).collect();
-    let layer = if y < y0 { &coeff[..4] } else { &coeff[4..] };
-    let f: f64 = (0..4).map(|c| basis(y)[0][c] * layer[c]).sum();
-    -k * f * (k * x).cos()
+    move |x, y| {
+        let layer = if y < y0 { &coeff[..4] } else { &coeff[4..] };
+        let f: f64 = basis(y)[0].iter().zip(layer).map(|(b, c)| b * c).sum();
+        -k * f * (k * x).cos()
+    }
 }
 
 #[test]
@@ -230,8 +233,8 @@ fn the_no_slip_floor_holds_the_buoyant_layer_of_van_keken_1a() {
     // The first solve at 40 particles per height, projected on linear theory's vertical
     // velocity over the buoyant layer's particles more than two spacings below the interface
     // (the drainage the diapir feeds on). Morris et al.'s bound on the wall extrapolation
-    // (β <= 1.5) let this layer flow 11 % fast; the full extrapolation gives 1.012 (and
-    // 1.000 at 60 per height).
+    // (β <= 1.5) let this layer flow 11 % fast (against the reference solution); the full
+    // extrapolation gives 1.010 here.
     let scene: sphlab::scene::Scene =
         toml::from_str("kind = \"van_keken\"\nspacing = 0.025").unwrap();
     let method: sphlab::sim::method::Method =
@@ -246,12 +249,13 @@ fn the_no_slip_floor_holds_the_buoyant_layer_of_van_keken_1a() {
         1,
     );
     let p = &s.sim.particles;
+    let linear = linear_vertical_velocity();
     let (mut vw, mut ww) = (0.0, 0.0);
     for i in 0..p.len() {
         let (x, y) = (p.pos[i][0], p.pos[i][1]);
         let interface = 0.2 + 0.02 * (std::f64::consts::PI * x / 0.9142).cos();
         if p.kind[i].is_fluid() && p.kind[i].index() == 0 && y < interface - 0.05 {
-            let w = linear_vertical_velocity(x, y);
+            let w = linear(x, y);
             vw += p.vel[i][1] * w;
             ww += w * w;
         }
@@ -263,6 +267,6 @@ fn the_no_slip_floor_holds_the_buoyant_layer_of_van_keken_1a() {
     );
     // The reference itself: linear theory's interface velocity is the growth rate times the
     // amplitude (0.01094019 x 0.02).
-    let growth = linear_vertical_velocity(0.0, 0.2) / 0.02;
+    let growth = linear(0.0, 0.2) / 0.02;
     assert!((growth / 0.01094019 - 1.0).abs() < 1e-6, "{growth}");
 }
