@@ -30,9 +30,15 @@
 //! once per step by sparse Cholesky (faer; its symbolic analysis is reused while the
 //! neighbour lists, built with a Verlet skin, stay valid), and the pressure solves the
 //! Schur complement system `(M D K⁻¹ Dᵀ M - M L_τ) p = -M D K⁻¹ M f` by conjugate
-//! gradients preconditioned with `diag(V/μ)`, the pressure mass matrix of Stokes flow
-//! (Elman, Silvester & Wathen 2005): one pair of triangular solves per iteration, the
-//! velocity updated alongside. The pressure of the previous step starts the next, and the
+//! gradients preconditioned with the diagonal of the approximate Schur complement
+//! `Ŝ = M D diag(K)⁻¹ Dᵀ M - M L_τ`, `Ŝ_ii = V_i² Σ_b g_ib·diag(K_bb)⁻¹ g_ib + V_i Σ_j c_ij`
+//! (the SIMPLE approximation of Patankar & Spalding 1972, as used to precondition Stokes
+//! solvers by Vuik, Saghir & Boerstoel 2000): one pair of triangular solves per iteration,
+//! the velocity updated alongside. For a uniform viscosity it is close to the pressure mass
+//! matrix `diag(V/μ)` of Elman, Silvester & Wathen (2005), but it sees the pair viscosities
+//! of the neighbourhood: in van Keken 1c (contrast 100) at 40 particles per height, `h = 2.5
+//! dx`, a solve took 60-80 iterations with `diag(V/μ)` and 24-30 with `Ŝ`, and 1a 18-19
+//! either way. The pressure of the previous step starts the next, and the
 //! iterations go on to [`Stokes::tolerance`] (a loose one lets the warm start's error build up).
 //!
 //! Accuracy: the viscous operator's derivation assumes the kernel moments of a full,
@@ -771,11 +777,6 @@ impl<const D: usize> Solver<D> {
                 row
             })
             .collect();
-        let mu_f: Vec<f64> = self
-            .particle_of
-            .iter()
-            .map(|&i| mu_of(i as usize))
-            .collect();
         // Helpers: Dᵀ M q (into a velocity vector), D u, and M L_τ q.
         let grad_t = |q: &[f64], out: &mut [f64]| {
             out.iter_mut().for_each(|x| *x = 0.0);
@@ -809,7 +810,7 @@ impl<const D: usize> Solver<D> {
             llt.solve_in_place(MatMut::from_column_major_slice_mut(x, n, 1));
         };
         // Preconditioned conjugate gradients on the Schur complement
-        // S q = M D K⁻¹ Dᵀ M q - M L_τ q, with S p = -M D K⁻¹ M f, preconditioner diag(V/μ)⁻¹.
+        // S q = M D K⁻¹ Dᵀ M q - M L_τ q, with S p = -M D K⁻¹ M f.
         let mut pressure: Vec<f64> = if first {
             vec![0.0; nf]
         } else {
@@ -848,7 +849,25 @@ impl<const D: usize> Solver<D> {
             }
         };
         let mut measure = measure_of(&r, &x);
-        let mut z: Vec<f64> = (0..nf).map(|o| r[o] * mu_f[o] / vol_f[o]).collect();
+        // Preconditioner: the diagonal of the approximate Schur complement
+        // M D diag(K)⁻¹ Dᵀ M - M L_τ (see the module notes).
+        let kdiag: Vec<[f64; D]> = columns
+            .iter()
+            .map(|col| std::array::from_fn(|c| col[0].1[c][c]))
+            .collect();
+        let sdiag: Vec<f64> = (0..nf)
+            .map(|o| {
+                let mut s = 0.0;
+                for &(b, g) in &drows[o] {
+                    for c in 0..D {
+                        s += g[c] * g[c] / kdiag[b as usize][c];
+                    }
+                }
+                let l: f64 = lap[o].iter().map(|e| e.1).sum();
+                vol_f[o] * vol_f[o] * s + vol_f[o] * l
+            })
+            .collect();
+        let mut z: Vec<f64> = (0..nf).map(|o| r[o] / sdiag[o]).collect();
         let mut d = z.clone();
         let mut rz: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
         let mut iterations = 0;
@@ -877,7 +896,7 @@ impl<const D: usize> Solver<D> {
             iterations += 1;
             measure = measure_of(&r, &x);
             for o in 0..nf {
-                z[o] = r[o] * mu_f[o] / vol_f[o];
+                z[o] = r[o] / sdiag[o];
             }
             let rz_new: f64 = r.iter().zip(&z).map(|(a, b)| a * b).sum();
             let beta = rz_new / rz;

@@ -33,7 +33,7 @@
 //! - `van_keken` (van Keken et al. 1997, Stokes-regime Rayleigh-Taylor, case 1a and the
 //!   viscosity contrasts 1b, 1c): `vrms_peak` and `t_peak`, the peak of the `vrms`
 //!   diagnostic (its largest value, when `vrms` later falls below 90 % of it, so that the
-//!   initial transient does not count; for 1a within the run's t <= 800 this is the
+//!   initial transient does not count; for 1a, whose run ends at t = 300, this is the
 //!   benchmark's first peak), refined by a parabola through the three points around it, and
 //!   `growth_rate`, the initial growth rate `d ln vrms / dt` at t = 0 from a quadratic
 //!   least-squares fit of `ln vrms` over `t <= t_peak / 4` (see [`fit_initial_growth`]).
