@@ -98,8 +98,8 @@ fn column(h: &[String], rows: &[Vec<String>], name: &str) -> Vec<f64> {
 fn slow_sedimentation_lets_diapirs_surface_and_fast_sedimentation_buries_the_salt() {
     let dir = scratch("downbuilding-regimes");
     let text = format!(
-        "{SMALL}\n[sweep]\n\"scene.sedimentation_rate\" = [0.01, 0.3]\n\
-         \"run.end_time\" = [30.0, 1.0]\nzip = [[\"scene.sedimentation_rate\", \"run.end_time\"]]\n\
+        "{SMALL}\n[sweep]\n\"scene.sedimentation_rate\" = [0.005, 0.3]\n\
+         \"run.end_time\" = [60.0, 1.0]\nzip = [[\"scene.sedimentation_rate\", \"run.end_time\"]]\n\
          [[analysis.chart]]\nkind = \"regime_map\"\nx = \"scene.sedimentation_rate\"\n\
          y = \"run.end_time\"\nvalue = \"buried_fraction\"\n"
     );
@@ -119,13 +119,13 @@ fn slow_sedimentation_lets_diapirs_surface_and_fast_sedimentation_buries_the_sal
             .unwrap_or_else(|| panic!("run at rate {rate}: {rows:?}"))
     };
     // The level rises 0.3 m in either run: 0.3 m at 0.3 m/s in 1 s buries the salt before it
-    // moves; at 0.01 m/s the instability (growth about 0.14 /s) brings salt to the surface
-    // (measured: 1 exposure, buried fraction 0.992; 3 and 0.967 with the pressure tolerance
-    // 1e-4 of before).
+    // moves; at 0.005 m/s the instability (growth about 0.14 /s) brings salt to the surface
+    // (measured: 2 exposures 0.7 m apart, buried fraction 0.11). At 0.01 m/s this box is on
+    // the regimes' boundary (1 exposure, buried fraction 0.992).
     let fast = by_rate("0.3");
     assert_eq!(fast[col(&h, "buried_fraction")], "1");
     assert_eq!(fast[col(&h, "surface_diapirs")], "0");
-    let slow = by_rate("0.01");
+    let slow = by_rate("0.005");
     let diapirs: f64 = slow[col(&h, "surface_diapirs")].parse().unwrap();
     let buried: f64 = slow[col(&h, "buried_fraction")].parse().unwrap();
     assert!(diapirs >= 1.0 && buried < 1.0, "{slow:?}");
@@ -136,7 +136,7 @@ fn slow_sedimentation_lets_diapirs_surface_and_fast_sedimentation_buries_the_sal
     let time = column(&dh, &drows, "time");
     let surface = column(&dh, &drows, "surface_height");
     for (t, s) in time.iter().zip(&surface) {
-        let level = 0.3 + 0.01 * t;
+        let level = 0.3 + 0.005 * t;
         assert!(
             (s - level).abs() < 2.0 * 0.05,
             "t = {t}: surface {s}, level {level}"
@@ -144,7 +144,7 @@ fn slow_sedimentation_lets_diapirs_surface_and_fast_sedimentation_buries_the_sal
     }
     let unknowns = column(&dh, &drows, "solver_unknowns");
     let added = (unknowns[unknowns.len() - 1] - unknowns[0]) / 2.0;
-    let expected = (0.01 * time[time.len() - 1] * 1.5 / (0.05 * 0.05)).floor();
+    let expected = (0.005 * time[time.len() - 1] * 1.5 / (0.05 * 0.05)).floor();
     assert!(
         (added - expected).abs() <= 1.0,
         "{added} particles for {expected}"
