@@ -75,6 +75,10 @@ pub struct Simulation<const D: usize> {
     solver_error: Option<stokes::SolveError>,
 }
 
+/// Most times a creeping-flow midpoint step is redone with a smaller step (see
+/// `Simulation::stokes_step`).
+const MIDPOINT_RETRIES: usize = 3;
+
 impl<const D: usize> Simulation<D> {
     /// A simulation of `particles` in `domain` with the given method and parameters.
     /// `walls` describes the container for the leak check.
@@ -198,7 +202,10 @@ impl<const D: usize> Simulation<D> {
             rest_density: &self.params.rest_density,
             h: self.params.h,
             mirrors: &self.params.mirrors,
-            level: self.params.sedimentation.map(|s| s.level_at(self.time)),
+            level: self
+                .params
+                .sedimentation
+                .map(|s| (s.level_at(self.time), s.row)),
         };
         if let Err(e) = solver.solve(k, &mut self.particles, &mut self.grid, &ctx, first) {
             self.solver_error = Some(e);
@@ -211,18 +218,36 @@ impl<const D: usize> Simulation<D> {
     /// free-slip plane or a wall face if a particle crossed it), deposit sediment up to the
     /// new sedimentation level, shift the particles (with `shifting`), then solve at the
     /// new positions.
+    ///
+    /// The step is sized from the velocity at its start; when the velocity solved at the
+    /// midpoint allows less than half of it (the flow sped up more than twice within the
+    /// step, as when a particle crosses the sedimentation level and takes its full weight),
+    /// the step is redone from its start with the step the midpoint velocity allows, that
+    /// velocity predicting the midpoint (at most [`MIDPOINT_RETRIES`] times).
     fn stokes_step<K: Kernel<D>>(&mut self, k: K) {
-        let dt = self.time_step();
-        let mut midpoint = None;
+        let mut dt = self.time_step();
+        let mut midpoint: Option<stokes::SolveStats> = None;
         if self.method.stokes_params().midpoint {
             // The start positions ride along in `pos_start` (the solve may reorder).
             let p = &mut self.particles;
             p.pos_start.copy_from_slice(&p.pos);
-            self.drift(0.5 * dt, false);
-            self.time += 0.5 * dt;
-            self.solve_stokes(k, false);
-            midpoint = self.stokes.as_ref().map(|s| s.stats);
-            self.time -= 0.5 * dt;
+            for retry in 0..=MIDPOINT_RETRIES {
+                self.drift(0.5 * dt, true);
+                self.time += 0.5 * dt;
+                self.solve_stokes(k, false);
+                self.time -= 0.5 * dt;
+                if let Some(solver) = self.stokes.as_mut() {
+                    if let Some(earlier) = &midpoint {
+                        solver.stats.include(earlier);
+                    }
+                    midpoint = Some(solver.stats);
+                }
+                let allowed = self.time_step();
+                if dt <= 2.0 * allowed || retry == MIDPOINT_RETRIES || self.solver_error.is_some() {
+                    break;
+                }
+                dt = allowed;
+            }
             self.drift(dt, true);
         } else {
             self.drift(dt, false);

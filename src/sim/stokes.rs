@@ -258,9 +258,16 @@ pub struct Context<'a, const D: usize> {
     pub h: f64,
     /// Free-slip planes.
     pub mirrors: &'a [Mirror],
-    /// The sedimentation level (m), with down-building: above it lies empty space, so a
-    /// particle there weighs its full weight against no background.
-    pub level: Option<f64>,
+    /// With down-building, the sedimentation level (m) and the deposit's row height (m):
+    /// above the level lies empty space, where a particle weighs its full weight. The
+    /// weight goes over to it across one row, `w = (ρ_k - (1 - φ) ρ̄) g V` with
+    /// `φ = clamp((y - level) / row, 0, 1)`: a particle that rises `δ` above the level adds
+    /// the load of a layer about `δ` thick, not of a whole row at once. Switching at the
+    /// level put a particle there at its full weight as soon as it crossed: in
+    /// `downbuilding.toml` without sedimentation vrms jumped 24 times in one step at t = 6
+    /// (and with the step's size from the start's velocity, the particles moved 0.15 m in
+    /// it, bringing salt to the surface).
+    pub level: Option<(f64, f64)>,
 }
 
 /// Cost and convergence of the last step's solves (two with `midpoint`).
@@ -747,8 +754,10 @@ impl<const D: usize> Solver<D> {
         };
         for a in 0..nf {
             let i = self.particle_of[a] as usize;
-            let above = ctx.level.is_some_and(|l| heights[a] > l);
-            let w = (densities[a] - if above { 0.0 } else { background[a] }) * vol[i];
+            let above = ctx
+                .level
+                .map_or(0.0, |(l, row)| ((heights[a] - l) / row).clamp(0.0, 1.0));
+            let w = (densities[a] - (1.0 - above) * background[a]) * vol[i];
             for c in 0..D {
                 force[a * D + c] = w * ctx.gravity[c];
             }

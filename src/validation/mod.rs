@@ -37,12 +37,15 @@
 //!   benchmark's first peak), refined by a parabola through the three points around it, and
 //!   `growth_rate`, the initial growth rate `d ln vrms / dt` at t = 0 from a quadratic
 //!   least-squares fit of `ln vrms` over `t <= t_peak / 4` (see [`fit_initial_growth`]).
-//!   Errors against the benchmark's 0.0030916 at t = 208.99 (its finest code, HS 81x81) and
-//!   the theoretical growth rate 0.01094019, and `vrms_curve_error`, the RMS relative error
-//!   of `vrms(t)` against the reference solution of `analysis/van_keken_reference.py`
-//!   (t <= 320), for the isoviscous case (`viscosity_ratio = 1`) only: the reference data
-//!   hold no numbers for 1b and 1c, whose rows carry the measured values. Primary: the
-//!   largest of the peak, peak-time and growth-rate errors.
+//!   Errors: `growth_rate_error` against the growth rate of the two-layer linear theory
+//!   (`analysis/van_keken_linear.py`; 0.01094019, the benchmark's theoretical value, for 1a,
+//!   0.04705484 for 1b and 0.10383462 for 1c, see [`reference::van_keken_linear_growth`]);
+//!   for the isoviscous case (`viscosity_ratio = 1`) only, errors against the benchmark's
+//!   0.0030916 at t = 208.99 (its finest code, HS 81x81) and `vrms_curve_error`, the RMS
+//!   relative error of `vrms(t)` against the reference solution of
+//!   `analysis/van_keken_reference.py` (t <= 320): the reference data hold no peaks for 1b
+//!   and 1c, whose rows carry the measured values. Primary: the largest of the peak,
+//!   peak-time and growth-rate errors.
 
 pub mod reference;
 
@@ -625,10 +628,12 @@ fn evaluate(
             // The curve, with the benchmark's first peak and every tenth point of the
             // reference solution marked for 1a.
             let mut marked = Vec::new();
+            if let Some(s) = reference::van_keken_linear_growth(cfg.physics.viscosity_ratio) {
+                set("growth_rate_error", rel(growth, s));
+            }
             if cfg.physics.viscosity_ratio == 1.0 {
                 set("vrms_peak_error", rel(peak.map(|p| p.1), r.vrms_peak));
                 set("t_peak_error", rel(peak.map(|p| p.0), r.t_peak));
-                set("growth_rate_error", rel(growth, r.growth_rate));
                 let curve = reference::points(reference::VAN_KEKEN_1A_CURVE, "t", "vrms");
                 set(
                     "vrms_curve_error",

@@ -45,6 +45,23 @@ pub const VAN_KEKEN_1A: Peak = Peak {
     growth_rate: 0.01094019,
 };
 
+/// Initial growth rate of the two-layer linear theory (`analysis/van_keken_linear.py`: the
+/// Stokes flow of one Fourier mode between no-slip walls, with the interface conditions of
+/// layers of different viscosity) for the van Keken box with the upper layer
+/// `viscosity_ratio` times as viscous as the buoyant lower one, in the upper layer's velocity
+/// scale: case 1a (ratio 1) 0.01094019, the benchmark's value; 1b (10) 0.04705484; 1c (100)
+/// 0.10383462. `None` for other ratios.
+pub fn van_keken_linear_growth(viscosity_ratio: f64) -> Option<f64> {
+    [
+        (1.0, VAN_KEKEN_1A.growth_rate),
+        (10.0, 0.04705484),
+        (100.0, 0.10383462),
+    ]
+    .iter()
+    .find(|(r, _)| *r == viscosity_ratio)
+    .map(|&(_, s)| s)
+}
+
 /// The `(x, y)` points of columns `x` and `y` of a reference file: `#` lines are comments,
 /// then a header line and numeric rows.
 ///

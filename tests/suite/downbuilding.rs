@@ -95,6 +95,31 @@ fn column(h: &[String], rows: &[Vec<String>], name: &str) -> Vec<f64> {
 }
 
 #[test]
+fn the_weight_above_the_level_comes_on_gradually() {
+    // Without sedimentation the level stays at the initial surface. A particle rising above
+    // it takes its full weight over one row, so vrms grows smoothly: at most 2.4 times in a
+    // step here (measured), where switching to the full weight at the level made it jump
+    // 52 times in one step at t = 10, the step then moving the particles by their
+    // jumped velocity for the whole step.
+    let dir = scratch("downbuilding-level");
+    let text = SMALL
+        .replace("sedimentation_rate = 0.01", "sedimentation_rate = 0.0")
+        .replace("end_time = 30.0", "end_time = 20.0");
+    write(&dir, "db.toml", &text);
+    expect_exit(&dir, &["run", "db.toml", "--out", "out"], 0);
+    let run = std::fs::read_dir(dir.join("out/db/runs"))
+        .unwrap()
+        .next()
+        .expect("one run")
+        .unwrap()
+        .path();
+    let (h, rows) = read_csv(&run.join("diagnostics.csv"));
+    let vrms = column(&h, &rows, "vrms");
+    let jump = vrms.windows(2).map(|w| w[1] / w[0]).fold(0.0f64, f64::max);
+    assert!(jump < 4.0, "vrms grew {jump} times in a step: {vrms:?}");
+}
+
+#[test]
 fn slow_sedimentation_lets_diapirs_surface_and_fast_sedimentation_buries_the_salt() {
     let dir = scratch("downbuilding-regimes");
     let text = format!(
@@ -120,8 +145,7 @@ fn slow_sedimentation_lets_diapirs_surface_and_fast_sedimentation_buries_the_sal
     };
     // The level rises 0.3 m in either run: 0.3 m at 0.3 m/s in 1 s buries the salt before it
     // moves; at 0.005 m/s the instability (growth about 0.14 /s) brings salt to the surface
-    // (measured: 2 exposures 0.7 m apart, buried fraction 0.11). At 0.01 m/s this box is on
-    // the regimes' boundary (1 exposure, buried fraction 0.992).
+    // (measured: 1 exposure, buried fraction 0.17).
     let fast = by_rate("0.3");
     assert_eq!(fast[col(&h, "buried_fraction")], "1");
     assert_eq!(fast[col(&h, "surface_diapirs")], "0");

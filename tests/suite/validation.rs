@@ -2,6 +2,7 @@
 //! validation end to end, with bounds that catch regressions (WCSPH at the quick cases' finest
 //! resolution) and errors that fall from the coarsest to the finest resolution.
 
+use crate::charts_common::require_python;
 use crate::harness::{col, expect_exit, read_csv, scratch, write};
 use sphlab::sim::eos::EquationOfState;
 use sphlab::sim::method::Eos;
@@ -154,6 +155,30 @@ fn the_van_keken_reference_solution_meets_the_benchmark() {
     assert!((curve[0].1 / 1.853e-4 - 1.0).abs() < 1e-3, "{:?}", curve[0]);
 }
 
+#[test]
+fn the_two_layer_linear_theory_gives_the_growth_rates_of_van_keken_1b_and_1c() {
+    // analysis/van_keken_linear.py with the buoyant layer 1, 0.1 and 0.01 times as viscous
+    // as the upper one: the growth rates sphlab validate measures 1a, 1b and 1c against.
+    require_python();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("analysis/van_keken_linear.py");
+    for (ratio, lower) in [(1.0, "1"), (10.0, "0.1"), (100.0, "0.01")] {
+        let out = std::process::Command::new("python3")
+            .arg(&script)
+            .args(["0.9142", "1", "0.2", "0.02", lower])
+            .output()
+            .expect("run analysis/van_keken_linear.py");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{text}");
+        let growth: f64 = text
+            .lines()
+            .find_map(|l| l.strip_prefix("growth_rate,"))
+            .and_then(|v| v.trim().parse().ok())
+            .unwrap_or_else(|| panic!("{text}"));
+        let expected = reference::van_keken_linear_growth(ratio).expect("a tabulated ratio");
+        assert!((growth / expected - 1.0).abs() < 1e-7, "{ratio}: {growth}");
+    }
+}
+
 /// The rows of validation.csv as (case, method, resolution, column value) lookups.
 struct Table {
     header: Vec<String>,
@@ -284,10 +309,14 @@ fn quick_validation_meets_its_bounds_and_converges() {
     // and the initial growth rate each within 20 % at the finest quick resolution (measured
     // at 40 per height, h = 2.5 dx, shifting A = 6: -0.1 %, +1.6 %, +3.1 %), and the peak and
     // its time within the full target's 5 % (at 30 per height: -1.6 %, +4.8 %); 1b and 1c
-    // complete.
+    // complete, their growth rates within 20 % of the two-layer linear theory's at 40 per
+    // height (measured: -0.3 % and +15 %).
     for variant in ["1a", "1b", "1c"] {
         let s = t.series("van_keken", variant, "vrms_peak");
         assert_eq!(s.len(), 2, "van_keken/{variant}: {s:?} {stderr}");
+        let g = t.series("van_keken", variant, "growth_rate_error");
+        let fine = g.last().map(|p| p.1);
+        assert!(fine.is_some_and(|e| e < 0.2), "van_keken/{variant}: {g:?}");
     }
     for column in ["vrms_peak_error", "t_peak_error", "growth_rate_error"] {
         let s = t.series("van_keken", "1a", column);
