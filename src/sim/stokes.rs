@@ -859,10 +859,15 @@ impl<const D: usize> Solver<D> {
         };
         let mut measure = measure_of(&r, &x);
         // Preconditioner: the diagonal of the approximate Schur complement
-        // M D diag(K)⁻¹ Dᵀ M - M L_τ (see the module notes).
+        // M D diag(K)⁻¹ Dᵀ M - M L_τ (see the module notes). Column a holds the blocks of
+        // rows b >= a in order, so its first block is the diagonal one.
         let kdiag: Vec<[f64; D]> = columns
             .iter()
-            .map(|col| std::array::from_fn(|c| col[0].1[c][c]))
+            .enumerate()
+            .map(|(a, col)| {
+                debug_assert_eq!(col[0].0 as usize, a);
+                std::array::from_fn(|c| col[0].1[c][c])
+            })
             .collect();
         let sdiag: Vec<f64> = (0..nf)
             .map(|o| {

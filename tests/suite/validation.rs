@@ -310,7 +310,7 @@ fn quick_validation_meets_its_bounds_and_converges() {
     // at 40 per height, h = 2.5 dx, shifting A = 6: -0.1 %, +1.6 %, +3.1 %), and the peak and
     // its time within the full target's 5 % (at 30 per height: -1.6 %, +4.8 %); 1b and 1c
     // complete, their growth rates within 20 % of the two-layer linear theory's at 40 per
-    // height (measured: -0.3 % and +15 %).
+    // height (measured: -0.4 % and +15 %).
     for variant in ["1a", "1b", "1c"] {
         let s = t.series("van_keken", variant, "vrms_peak");
         assert_eq!(s.len(), 2, "van_keken/{variant}: {s:?} {stderr}");
