@@ -80,7 +80,13 @@ SUMMARY_FIXED_COLUMNS = (
 )
 # Columns of summary.csv after the fixed ones, read as numbers when present (older files and
 # other tools' files may lack them).
-SUMMARY_OPTIONAL_COLUMNS = ("surface_diapirs", "diapir_spacing", "buried_fraction")
+SUMMARY_OPTIONAL_COLUMNS = (
+    "surface_diapirs",
+    "diapir_spacing",
+    "buried_fraction",
+    "vrms_growth_rate",
+    "linear_growth_rate",
+)
 SUMMARY_TEXT_COLUMNS = ("run_id", "scene", "method", "status", "failure_reason", "quick")
 SUMMARY_NUMERIC_COLUMNS = tuple(c for c in SUMMARY_FIXED_COLUMNS if c not in SUMMARY_TEXT_COLUMNS)
 STATUSES = ("completed", "unstable", "interrupted", "error")
@@ -131,6 +137,8 @@ UNITS = {
     "surface_diapirs": "count",
     "diapir_spacing": "m",
     "buried_fraction": "fraction",
+    "vrms_growth_rate": "1/s",
+    "linear_growth_rate": "1/s",
 }
 
 # Names for axis labels and titles where the column name reads poorly.

@@ -44,7 +44,7 @@ use std::path::Path;
 use std::time::Instant;
 
 /// Columns of the benchmark CSV.
-pub const COLUMNS: [&str; 21] = [
+pub const COLUMNS: [&str; 23] = [
     "scene",
     "method",
     "dim",
@@ -66,6 +66,8 @@ pub const COLUMNS: [&str; 21] = [
     "solver_unknowns",
     "solver_nonzeros",
     "vrms0_error",
+    "ns_per_pair",
+    "bytes_per_particle",
 ];
 
 /// One measured row.
@@ -73,6 +75,8 @@ pub const COLUMNS: [&str; 21] = [
 pub struct Row {
     /// Method name (`wcsph`, `report`, `cell_grid`, `all_pairs`).
     pub method: String,
+    /// Dimension, 2 or 3.
+    pub dim: usize,
     /// All particles, walls included.
     pub n_particles: usize,
     /// Fluid particles.
@@ -87,11 +91,14 @@ pub struct Row {
     pub mean_neighbours: f64,
     /// Resident memory after the case (MB).
     pub rss_mb: f64,
+    /// Resident memory the case added (its particles, grid and buffers) over all its
+    /// particles, walls included (bytes; `scaling` cases only).
+    pub bytes_per_particle: Option<f64>,
     /// Whether a recording was written.
     pub recording: bool,
     /// Simulated seconds per wall hour at the measured rate.
     pub sim_seconds_per_hour: f64,
-    /// Which case: `scaling`, `search`, `recording`, `standard` or `stokes`.
+    /// Which case: `scaling`, `scaling_3d`, `search`, `recording`, `standard` or `stokes`.
     pub case: &'static str,
     /// Surge front against Martin & Moyce (standard case only).
     pub front_rms_error: Option<f64>,
@@ -152,6 +159,15 @@ fn dam_break(n_fluid: usize) -> Scene {
     toml::from_str(&format!("kind = \"dam_break\"\nspacing = {dx}")).expect("scene parses")
 }
 
+/// The 3-D dam break: the column 1 m x 2 m spanning a tank 0.5 m broad, n = 1 / dx^3.
+fn dam_break_3d(n_fluid: usize) -> Scene {
+    let dx = (1.0 / n_fluid as f64).cbrt();
+    toml::from_str(&format!(
+        "kind = \"dam_break\"\ndim = 3\nbreadth = 0.5\nspacing = {dx}"
+    ))
+    .expect("scene parses")
+}
+
 /// Resident set size of this process (MB), from /proc (0 where unavailable).
 fn rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
@@ -178,8 +194,9 @@ pub fn cpu_model() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// Times `steps` steps of a scene after `warm` warm-up steps, optionally recording.
-fn time_steps(
+/// Times `steps` steps of a scene in `D` dimensions after `warm` warm-up steps, optionally
+/// recording.
+fn time_steps<const D: usize>(
     name: &str,
     scene: &Scene,
     m: &Method,
@@ -193,7 +210,8 @@ fn time_steps(
         .build()
         .expect("thread pool");
     pool.install(|| {
-        let mut s = setup::build(scene, m, &Physics::default(), &Limits::default(), 1);
+        let rss_before = rss_mb();
+        let mut s = setup::build::<D>(scene, m, &Physics::default(), &Limits::default(), 1);
         let sink = record.map(|path| {
             rr::RerunSink::create(
                 "sphlab/bench",
@@ -207,11 +225,12 @@ fn time_steps(
                 }],
                 &["kinetic_energy"],
                 rr::Colouring::Kind,
+                D,
             )
             .expect("recording opens")
         });
-        let mut frame: Vec<[f32; 2]> = Vec::new();
-        let mut run = |s: &mut setup::Setup, n: u64| {
+        let mut frame: Vec<[f32; D]> = Vec::new();
+        let mut run = |s: &mut setup::Setup<D>, n: u64| {
             for _ in 0..n {
                 // A blow-up would end the case early; the rate is still per step taken.
                 if s.sim.advance().is_err() {
@@ -224,7 +243,7 @@ fn time_steps(
                         frame.extend(
                             (0..p.len())
                                 .filter(|&i| p.kind[i].is_fluid())
-                                .map(|i| [p.pos[i][0] as f32, p.pos[i][1] as f32]),
+                                .map(|i| p.pos[i].0.map(|c| c as f32)),
                         );
                         let kinds = [rr::FrameKind {
                             positions: &frame,
@@ -244,8 +263,11 @@ fn time_steps(
             let _ = sink.close();
         }
         let taken = s.sim.step - step0;
+        let added = (rss_mb() - rss_before).max(0.0) * 1024.0 * 1024.0;
         Row {
             method: name.into(),
+            dim: D,
+            bytes_per_particle: Some(added / s.sim.particles.len() as f64),
             n_particles: s.sim.particles.len(),
             n_fluid: s.n_fluid,
             threads,
@@ -273,7 +295,7 @@ fn standard(spacing: f64, end: f64) -> Row {
         let scene: Scene = toml::from_str(&format!("kind = \"dam_break\"\nspacing = {spacing}"))
             .expect("scene parses");
         let physics = Physics::default();
-        let mut s = setup::build(&scene, &method(WCSPH), &physics, &Limits::default(), 1);
+        let mut s = setup::build::<2>(&scene, &method(WCSPH), &physics, &Limits::default(), 1);
         let a = scene.length();
         let g = physics.gravity[1].abs();
         let mut front = Vec::new();
@@ -294,6 +316,8 @@ fn standard(spacing: f64, end: f64) -> Row {
         let reference = reference::points(reference::MARTIN_MOYCE_FRONT, "T", "Z");
         Row {
             method: "wcsph".into(),
+            dim: 2,
+            bytes_per_particle: None,
             n_particles: s.sim.particles.len(),
             n_fluid: s.n_fluid,
             threads: 2,
@@ -333,7 +357,7 @@ fn stokes(per_height: usize) -> Row {
         let physics: Physics =
             toml::from_str("gravity = [0.0, -10.0]\nrest_density = 1000.0\nviscosity = 0.1")
                 .expect("physics parses");
-        let mut s = setup::build(&scene, &m, &physics, &Limits::default(), 1);
+        let mut s = setup::build::<2>(&scene, &m, &physics, &Limits::default(), 1);
         let vrms0 = crate::diagnostics::measure(&s.sim, &s.probe).vrms;
         let steps = 10;
         let (mut solver_s, mut iterations, mut wall) = (0.0, 0.0, 0.0);
@@ -354,6 +378,8 @@ fn stokes(per_height: usize) -> Row {
         let per = |x: f64| x / f64::from(taken.max(1));
         Row {
             method: "stokes".into(),
+            dim: 2,
+            bytes_per_particle: None,
             n_particles: s.sim.particles.len(),
             n_fluid: s.n_fluid,
             threads: 2,
@@ -385,7 +411,7 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
         .expect("thread pool");
     pool.install(|| {
         let m = method(WCSPH);
-        let mut s = setup::build(
+        let mut s = setup::build::<2>(
             &dam_break(n_fluid),
             &m,
             &Physics::default(),
@@ -417,6 +443,8 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
         let nb = found as f64 / (reps as f64 * n as f64) - 1.0;
         let row = |name: &str, wall: f64| Row {
             method: name.into(),
+            dim: 2,
+            bytes_per_particle: None,
             n_particles: n,
             n_fluid: s.n_fluid,
             threads: 1,
@@ -435,7 +463,14 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
 }
 
 /// The cases, as the `case` column and `sphlab bench --case` name them.
-pub const CASES: [&str; 5] = ["scaling", "search", "recording", "standard", "stokes"];
+pub const CASES: [&str; 6] = [
+    "scaling",
+    "scaling_3d",
+    "search",
+    "recording",
+    "standard",
+    "stokes",
+];
 
 /// Runs the benchmark's `cases` (all of them when empty) and writes `out` (CSV with a `#`
 /// header comment naming the machine). Returns the rows.
@@ -454,7 +489,7 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
         for threads in [1, 2] {
             for (name, text) in [("wcsph", WCSPH), ("report", REPORT)] {
                 let steps = steps_for(n);
-                rows.push(time_steps(
+                rows.push(time_steps::<2>(
                     name,
                     &dam_break(n),
                     &method(text),
@@ -465,6 +500,29 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
                 ));
                 eprintln!("bench: {name} n={n} threads={threads} done");
             }
+        }
+    }
+    // 3-D: WCSPH on the dam break spanning a tank 0.5 m broad, side by side with the 2-D
+    // rows above (the report's method is calibrated in 2-D only).
+    let sizes_3d: &[usize] = if quick {
+        &[1_000, 10_000]
+    } else {
+        &[10_000, 100_000, 1_000_000]
+    };
+    for &n in sizes_3d.iter().filter(|_| wanted("scaling_3d")) {
+        for threads in [1, 2] {
+            let mut row = time_steps::<3>(
+                "wcsph",
+                &dam_break_3d(n),
+                &method(WCSPH),
+                threads,
+                10,
+                steps_for(n),
+                None,
+            );
+            row.case = "scaling_3d";
+            rows.push(row);
+            eprintln!("bench: wcsph 3-D n={n} threads={threads} done");
         }
     }
     if wanted("search") {
@@ -478,7 +536,7 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
         // Off and on twice, alternating, so a change in the machine's load shows as a
         // difference between the two pairs rather than as recording overhead.
         for record in [None, Some(tmp.as_path()), None, Some(tmp.as_path())] {
-            let mut row = time_steps(
+            let mut row = time_steps::<2>(
                 "wcsph",
                 &dam_break(rec_n),
                 &method(WCSPH),
@@ -513,7 +571,7 @@ fn write(out: &Path, rows: &[Row]) -> std::io::Result<()> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     writeln!(
         f,
-        "# sphlab bench: {} cores, {}; 2-D dam break (column 1 m x 2 m, tank 4 m); stokes: van Keken 1a",
+        "# sphlab bench: {} cores, {}; dam break (column 1 m x 2 m, tank 4 m; 3-D: 0.5 m broad); stokes: van Keken 1a",
         cores,
         cpu_model()
     )?;
@@ -531,7 +589,7 @@ fn write(out: &Path, rows: &[Row]) -> std::io::Result<()> {
             }
             .to_string(),
             r.method.clone(),
-            "2".into(),
+            r.dim.to_string(),
             r.n_particles.to_string(),
             r.n_fluid.to_string(),
             r.threads.to_string(),
@@ -552,6 +610,14 @@ fn write(out: &Path, rows: &[Row]) -> std::io::Result<()> {
             cost(|c| c.unknowns.to_string()),
             cost(|c| c.nonzeros.to_string()),
             cost(|c| format!("{:.4}", c.vrms0_error)),
+            if r.mean_neighbours > 0.0 && r.stokes.is_none() {
+                format!("{:.2}", 1e9 / ps / r.mean_neighbours)
+            } else {
+                String::new()
+            },
+            r.bytes_per_particle
+                .map(|b| format!("{b:.0}"))
+                .unwrap_or_default(),
         ])?;
     }
     w.flush()

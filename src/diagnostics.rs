@@ -2,7 +2,8 @@
 //! hydrostatic pressure) are `None` where the scene has no such thing, and are then not
 //! computed at all.
 //!
-//! Definitions (fluid particles only; SI units):
+//! Definitions (fluid particles only; SI units; `y` is up in 2-D and 3-D, and in 3-D a
+//! "column" is a square of the horizontal `x`-`z` plane):
 //! - `mean_density`: mean ρ (kg/m^2 in 2-D).
 //! - `max_density_error`, `mean_density_error`: max and mean of `|ρ_i/ρ0_i - 1|` with ρ0_i
 //!   the rest density of the particle's fluid.
@@ -13,15 +14,17 @@
 //!   kinetic + potential + internal is what a conservative scheme keeps constant.
 //! - `leaked_fraction`: the fraction of fluid particles outside the container (through a
 //!   wall or out of the domain).
-//! - `momentum_x`, `momentum_y`: `Σ m v`.
+//! - `momentum_x`, `momentum_y`: `Σ m v` (in 3-D the `z` component is not written).
 //! - `interface_height`: the light fluid's upper boundary, found in vertical columns of width
-//!   `bin`: in each column the highest light particle; the mean over columns.
+//!   `bin` (in 3-D, square columns `bin` wide over the floor): in each column the highest
+//!   light particle; the mean over columns.
 //!   `interface_max`: the highest of those (the tip of the tallest diapir or bubble).
 //!   `spike_height`: the lowest heavy particle over all columns (the Rayleigh-Taylor spike).
 //!   `overturn`: the mixing measure, the fraction of particles on the wrong side of the
 //!   initial mean interface height (light above or heavy below); 0 when layered as at the
 //!   start, about 1 when fully overturned.
-//! - `front`: surge front, the largest x of the fluid inside the tank (m); `column_height`:
+//! - `front`: surge front, the largest x of the fluid inside the tank (m; in 3-D along the
+//!   tank, over its breadth); `column_height`:
 //!   the residual column, the highest fluid particle within `2 dx` of the left wall
 //!   (`x < 2 dx`, m). Particles that left the tank (through a wall, or thrown over it) are
 //!   not counted.
@@ -42,13 +45,16 @@
 //!   (one spacing) across the box: `surface_height`, the mean over columns of the highest
 //!   fluid particle plus half a spacing; `surface_diapirs`, the number of exposures, runs of
 //!   neighbouring columns whose highest particle is salt (a diapir that reaches the
-//!   surface; Fernandez & Kaus 2015); `diapir_spacing`, the mean distance between the
-//!   centres of neighbouring exposures (empty with fewer than two); `buried_fraction`, the
+//!   surface; Fernandez & Kaus 2015; in 3-D, connected patches of such columns);
+//!   `diapir_spacing`, the mean distance between the centres of neighbouring exposures
+//!   (in 3-D, from each exposure's centre to its nearest other; empty with fewer than
+//!   two); `buried_fraction`, the
 //!   fraction of the salt particles below the highest sediment particle of their column (1
 //!   when a continuous cover buries all the salt).
 
 use crate::scene::Probe;
 use crate::sim::step::Simulation;
+use crate::sim::vector::Vector;
 
 /// One row of diagnostics.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -160,7 +166,7 @@ impl Diagnostics {
 }
 
 /// Measures the state of `sim`.
-pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
+pub fn measure<const D: usize>(sim: &Simulation<D>, probe: &Probe) -> Diagnostics {
     let p = &sim.particles;
     let rest = &sim.params.rest_density;
     let g = sim.params.gravity;
@@ -210,10 +216,22 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
     d.max_speed = v2max.sqrt();
     match *probe {
         Probe::None => {}
-        Probe::Interface { y0, bin, width, .. } => interface(sim, y0, bin, width, &mut d),
-        Probe::Surface { y0, bin, width, .. } => {
-            interface(sim, y0, bin, width, &mut d);
-            surface(sim, bin, width, &mut d);
+        Probe::Interface {
+            y0,
+            bin,
+            width,
+            breadth,
+            ..
+        } => interface(sim, y0, bin, [width, breadth], &mut d),
+        Probe::Surface {
+            y0,
+            bin,
+            width,
+            breadth,
+            ..
+        } => {
+            interface(sim, y0, bin, [width, breadth], &mut d);
+            surface(sim, bin, [width, breadth], &mut d);
         }
         Probe::DamBreak { .. } => {
             let dx = sim.params.spacing;
@@ -259,11 +277,61 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
     d
 }
 
-fn interface(sim: &Simulation<2>, y0: f64, bin: f64, width: f64, d: &mut Diagnostics) {
+/// Columns of width `bin` over the floor `[x0, x0 + width]` (in 3-D times
+/// `[z0, z0 + breadth]`), numbered `x` fastest.
+struct Columns {
+    origin: [f64; 2],
+    bin: f64,
+    n: [usize; 2],
+}
+
+impl Columns {
+    /// `count` columns over each extent (`extent.len()` is 1 in 2-D, 2 in 3-D).
+    fn new(origin: [f64; 2], bin: f64, extent: &[f64], count: impl Fn(f64) -> usize) -> Self {
+        let n = std::array::from_fn(|a| extent.get(a).map_or(1, |&e| count(e).max(1)));
+        Columns { origin, bin, n }
+    }
+
+    fn len(&self) -> usize {
+        self.n[0] * self.n[1]
+    }
+
+    /// The column holding `x` (edge columns hold whatever lies beyond them).
+    fn of<const D: usize>(&self, x: Vector<D>) -> usize {
+        let along = |a: usize, v: f64| {
+            (((v - self.origin[a]) / self.bin).floor().max(0.0) as usize).min(self.n[a] - 1)
+        };
+        let c = along(0, x[0]);
+        if D == 3 {
+            c + self.n[0] * along(1, x[D - 1])
+        } else {
+            c
+        }
+    }
+}
+
+/// The horizontal extents of a probe: the width, and in 3-D the breadth.
+fn extents<const D: usize>([width, breadth]: [f64; 2]) -> Vec<f64> {
+    if D == 3 {
+        vec![width, breadth]
+    } else {
+        vec![width]
+    }
+}
+
+fn interface<const D: usize>(
+    sim: &Simulation<D>,
+    y0: f64,
+    bin: f64,
+    floor: [f64; 2],
+    d: &mut Diagnostics,
+) {
     let p = &sim.particles;
-    let x0 = sim.domain.lo[0].max(0.0);
-    let nbins = ((width / bin).ceil() as usize).max(1);
-    let mut top = vec![f64::NEG_INFINITY; nbins];
+    let origin = [sim.domain.lo[0].max(0.0), sim.domain.lo[D - 1].max(0.0)];
+    let columns = Columns::new(origin, bin, &extents::<D>(floor), |e| {
+        (e / bin).ceil() as usize
+    });
+    let mut top = vec![f64::NEG_INFINITY; columns.len()];
     let mut spike = f64::INFINITY;
     let (mut wrong, mut n) = (0usize, 0usize);
     for i in 0..p.len() {
@@ -274,7 +342,7 @@ fn interface(sim: &Simulation<2>, y0: f64, bin: f64, width: f64, d: &mut Diagnos
         n += 1;
         let x = p.pos[i];
         if k.index() == 0 {
-            let b = (((x[0] - x0) / bin).floor().max(0.0) as usize).min(nbins - 1);
+            let b = columns.of(x);
             top[b] = top[b].max(x[1]);
             if x[1] > y0 {
                 wrong += 1;
@@ -297,19 +365,21 @@ fn interface(sim: &Simulation<2>, y0: f64, bin: f64, width: f64, d: &mut Diagnos
     d.overturn = Some(wrong as f64 / n.max(1) as f64);
 }
 
-fn surface(sim: &Simulation<2>, bin: f64, width: f64, d: &mut Diagnostics) {
+fn surface<const D: usize>(sim: &Simulation<D>, bin: f64, floor: [f64; 2], d: &mut Diagnostics) {
     let p = &sim.particles;
-    let nbins = ((width / bin).round() as usize).max(1);
-    let column = |x: f64| (((x / bin).floor().max(0.0)) as usize).min(nbins - 1);
+    let columns = Columns::new([0.0, 0.0], bin, &extents::<D>(floor), |e| {
+        (e / bin).round() as usize
+    });
+    let nx = columns.n[0];
     // Per column: the highest particle and its type, and the highest sediment particle.
-    let mut top = vec![(f64::NEG_INFINITY, 0usize); nbins];
-    let mut cover = vec![f64::NEG_INFINITY; nbins];
+    let mut top = vec![(f64::NEG_INFINITY, 0usize); columns.len()];
+    let mut cover = vec![f64::NEG_INFINITY; columns.len()];
     for i in 0..p.len() {
         let k = p.kind[i];
         if !k.is_fluid() {
             continue;
         }
-        let (c, y) = (column(p.pos[i][0]), p.pos[i][1]);
+        let (c, y) = (columns.of(p.pos[i]), p.pos[i][1]);
         if y > top[c].0 {
             top[c] = (y, k.index());
         }
@@ -322,29 +392,37 @@ fn surface(sim: &Simulation<2>, bin: f64, width: f64, d: &mut Diagnostics) {
         let half = 0.5 * sim.params.spacing;
         d.surface_height = Some(filled.iter().sum::<f64>() / filled.len() as f64 + half);
     }
-    let mut centres = Vec::new();
-    let mut start = None;
-    let salt_on_top = top.iter().map(|t| t.0.is_finite() && t.1 == 0);
-    for (c, exposed) in salt_on_top.chain(std::iter::once(false)).enumerate() {
-        match (exposed, start) {
-            (true, None) => start = Some(c),
-            (false, Some(s)) => {
-                centres.push(0.5 * (s + c) as f64 * bin);
-                start = None;
+    // Exposures: runs of neighbouring columns whose highest particle is salt; in 3-D,
+    // connected patches of such columns (sharing a side).
+    let exposed: Vec<bool> = top.iter().map(|t| t.0.is_finite() && t.1 == 0).collect();
+    if D == 3 {
+        let centres = patches(&exposed, nx, bin);
+        d.surface_diapirs = Some(centres.len() as f64);
+        d.diapir_spacing = mean_nearest_distance(&centres);
+    } else {
+        let mut centres = Vec::new();
+        let mut start = None;
+        for (c, exposed) in exposed.iter().copied().chain([false]).enumerate() {
+            match (exposed, start) {
+                (true, None) => start = Some(c),
+                (false, Some(s)) => {
+                    centres.push(0.5 * (s + c) as f64 * bin);
+                    start = None;
+                }
+                _ => {}
             }
-            _ => {}
         }
-    }
-    d.surface_diapirs = Some(centres.len() as f64);
-    if centres.len() >= 2 {
-        d.diapir_spacing =
-            Some((centres[centres.len() - 1] - centres[0]) / (centres.len() - 1) as f64);
+        d.surface_diapirs = Some(centres.len() as f64);
+        if centres.len() >= 2 {
+            d.diapir_spacing =
+                Some((centres[centres.len() - 1] - centres[0]) / (centres.len() - 1) as f64);
+        }
     }
     let (mut salt, mut buried) = (0usize, 0usize);
     for i in 0..p.len() {
         if p.kind[i].is_fluid() && p.kind[i].index() == 0 {
             salt += 1;
-            if p.pos[i][1] < cover[column(p.pos[i][0])] {
+            if p.pos[i][1] < cover[columns.of(p.pos[i])] {
                 buried += 1;
             }
         }
@@ -352,4 +430,59 @@ fn surface(sim: &Simulation<2>, bin: f64, width: f64, d: &mut Diagnostics) {
     if salt > 0 {
         d.buried_fraction = Some(buried as f64 / salt as f64);
     }
+}
+
+/// The centres `(x, z)` of the connected patches of `true` cells (sharing a side) of a grid
+/// `nx` cells wide, numbered `x` fastest, with cells `bin` square.
+fn patches(cells: &[bool], nx: usize, bin: f64) -> Vec<[f64; 2]> {
+    let nz = cells.len() / nx.max(1);
+    let mut seen = vec![false; cells.len()];
+    let mut centres = Vec::new();
+    for start in 0..cells.len() {
+        if !cells[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        let (mut stack, mut sum, mut count) = (vec![start], [0.0, 0.0], 0usize);
+        while let Some(c) = stack.pop() {
+            let (i, k) = (c % nx, c / nx);
+            sum[0] += (i as f64 + 0.5) * bin;
+            sum[1] += (k as f64 + 0.5) * bin;
+            count += 1;
+            let next = [
+                (i > 0).then(|| c - 1),
+                (i + 1 < nx).then_some(c + 1),
+                (k > 0).then(|| c - nx),
+                (k + 1 < nz).then_some(c + nx),
+            ];
+            for n in next.into_iter().flatten() {
+                if cells[n] && !seen[n] {
+                    seen[n] = true;
+                    stack.push(n);
+                }
+            }
+        }
+        centres.push([sum[0] / count as f64, sum[1] / count as f64]);
+    }
+    centres
+}
+
+/// The mean distance from each point to its nearest other point; `None` with fewer than two.
+fn mean_nearest_distance(points: &[[f64; 2]]) -> Option<f64> {
+    if points.len() < 2 {
+        return None;
+    }
+    let total: f64 = points
+        .iter()
+        .enumerate()
+        .map(|(a, p)| {
+            points
+                .iter()
+                .enumerate()
+                .filter(|&(b, _)| b != a)
+                .map(|(_, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt())
+                .fold(f64::INFINITY, f64::min)
+        })
+        .sum();
+    Some(total / points.len() as f64)
 }

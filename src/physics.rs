@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Physics {
-    /// Gravity, or any constant body force per unit mass (m/s^2); default `[0, -9.81]`.
+    /// Gravity, or any constant body force per unit mass (m/s^2); default `[0, -9.81]` (`y`
+    /// is up; in 3-D, `[gx, gy]` means `[gx, gy, 0]`).
     #[serde(default = "default_gravity")]
     pub gravity: Vec<f64>,
     /// Rest density of the (first) fluid (kg/m^2 in 2-D); default 1000.
@@ -59,12 +60,14 @@ impl Default for Physics {
 }
 
 impl Physics {
-    /// Checks ranges; the message names the key.
+    /// Checks ranges in `dim` dimensions; the message names the key. In 3-D two
+    /// components `[gx, gy]` mean `[gx, gy, 0]`, so the default points down `y` in both.
     pub fn validate(&self, dim: usize) -> Result<(), String> {
-        if self.gravity.len() != dim {
+        let n = self.gravity.len();
+        if n != dim && !(dim == 3 && n == 2) {
+            let allowed = if dim == 3 { "2 or 3" } else { "2" };
             return Err(format!(
-                "physics.gravity must have {dim} components, got {}",
-                self.gravity.len()
+                "physics.gravity must have {allowed} components with scene.dim = {dim}, got {n}"
             ));
         }
         if self.gravity.iter().any(|g| !g.is_finite()) {

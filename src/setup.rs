@@ -11,27 +11,30 @@ use crate::sim::step::{Params, Simulation};
 use crate::sim::vector::Vector;
 
 /// A simulation ready to step, with the scene's diagnostics probe.
-pub struct Setup {
+pub struct Setup<const D: usize> {
     /// The simulation.
-    pub sim: Simulation<2>,
+    pub sim: Simulation<D>,
     /// Scene-specific diagnostics.
     pub probe: Probe,
     /// Number of fluid particles.
     pub n_fluid: usize,
 }
 
-/// Builds the simulation. Inputs are assumed validated.
-pub fn build(
+/// Builds the simulation in `D = scene.dim` dimensions. Inputs are assumed validated. In
+/// 3-D a two-component `physics.gravity` `[gx, gy]` is `[gx, gy, 0]` (`y` is up in both).
+pub fn build<const D: usize>(
     scene: &Scene,
     method: &Method,
     physics: &Physics,
     limits: &Limits,
     seed: u64,
-) -> Setup {
+) -> Setup<D> {
     let dx = scene.spacing();
     let h = method.h.unwrap_or(method.h_factor * dx);
     let support = method.kernel.support_factor() * h;
-    let gravity = Vector([physics.gravity[0], physics.gravity[1]]);
+    let gravity = Vector(std::array::from_fn(|k| {
+        physics.gravity.get(k).copied().unwrap_or(0.0)
+    }));
     let g = gravity.norm();
     let fluid_height = scene.fluid_height();
     let c0 = physics
@@ -64,7 +67,7 @@ pub fn build(
         probe,
         mirrors,
         sedimentation,
-    } = scene.build(&ctx);
+    } = scene.build::<D>(&ctx);
     let lj = match method.boundary {
         Boundary::Liu2003 {
             n1,

@@ -1,6 +1,6 @@
 //! A warm simulation step allocates nothing: a counting global allocator (which needs a test
 //! binary of its own) counts heap allocations during steps after a warm-up, for WCSPH and the
-//! report's method, on 1 and 2 threads.
+//! report's method, on 1 and 2 threads, in 2-D and in 3-D.
 
 use sphlab::physics::Physics;
 use sphlab::scene::Scene;
@@ -53,15 +53,21 @@ integrator = "forward_euler"
 time_step = { fixed = { dt = 1e-5 } }
 "#;
 
-fn allocations_in_warm_steps(method: &str, threads: usize) -> usize {
-    let scene: Scene = toml::from_str("kind = \"dam_break\"\nspacing = 0.05").unwrap();
+/// The dam break at spacing 0.05 m in 2-D; in 3-D at 0.1 m in a tank 0.4 m broad.
+fn allocations_in_warm_steps<const D: usize>(method: &str, threads: usize) -> usize {
+    let text = if D == 3 {
+        "kind = \"dam_break\"\ndim = 3\nbreadth = 0.4\nspacing = 0.1"
+    } else {
+        "kind = \"dam_break\"\nspacing = 0.05"
+    };
+    let scene: Scene = toml::from_str(text).unwrap();
     let method: Method = toml::from_str(method).unwrap();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
-        let mut s = setup::build(&scene, &method, &Physics::default(), &Limits::default(), 1);
+        let mut s = setup::build::<D>(&scene, &method, &Physics::default(), &Limits::default(), 1);
         for _ in 0..5 {
             s.sim.advance().expect("warm-up is stable");
         }
@@ -94,11 +100,15 @@ fn warm_steps_allocate_nothing() {
     assert!(ALLOCATIONS.load(Ordering::SeqCst) >= 1 && v.capacity() >= 16);
     for (name, method) in [("wcsph", WCSPH), ("report", REPORT)] {
         for threads in [1, 2] {
-            let n = allocations_in_warm_steps(method, threads);
-            assert_eq!(
-                n, 0,
-                "{name} on {threads} threads: {n} allocations in 10 warm steps"
-            );
+            for (dim, n) in [
+                (2, allocations_in_warm_steps::<2>(method, threads)),
+                (3, allocations_in_warm_steps::<3>(method, threads)),
+            ] {
+                assert_eq!(
+                    n, 0,
+                    "{name} in {dim}-D on {threads} threads: {n} allocations in 10 warm steps"
+                );
+            }
         }
     }
 }

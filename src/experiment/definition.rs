@@ -200,7 +200,7 @@ impl RunConfig {
     pub fn validate(&self) -> Result<(), String> {
         self.scene.validate()?;
         self.method.validate()?;
-        self.physics.validate(2)?;
+        self.physics.validate(self.scene.dim())?;
         self.run.stability.validate()?;
         let h = self
             .method

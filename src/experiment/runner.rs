@@ -67,7 +67,7 @@ impl Status {
 }
 
 /// Columns of `summary.csv` after `run_id` and the swept keys.
-pub const SUMMARY_COLUMNS: [&str; 23] = [
+pub const SUMMARY_COLUMNS: [&str; 25] = [
     "scene",
     "method",
     "n_particles",
@@ -91,6 +91,8 @@ pub const SUMMARY_COLUMNS: [&str; 23] = [
     "surface_diapirs",
     "diapir_spacing",
     "buried_fraction",
+    "vrms_growth_rate",
+    "linear_growth_rate",
 ];
 
 /// The outcome of one run: its summary values by column.
@@ -251,7 +253,10 @@ fn execute(
 ) -> Outcome {
     let dir = root.join("runs").join(&spec.id);
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        simulate(exp, spec, &dir, opts, progress)
+        match spec.config.scene.dim() {
+            3 => simulate::<3>(exp, spec, &dir, opts, progress),
+            _ => simulate::<2>(exp, spec, &dir, opts, progress),
+        }
     }));
     let outcome = match result {
         Ok(Ok(o)) => o,
@@ -308,7 +313,8 @@ const LOGGED: [&str; 8] = [
     "bottom_pressure_error",
 ];
 
-fn simulate(
+/// Runs one run in `D` dimensions (the scene's).
+fn simulate<const D: usize>(
     exp: &Experiment,
     spec: &RunSpec,
     dir: &Path,
@@ -319,7 +325,7 @@ fn simulate(
     std::fs::create_dir_all(dir)?;
     let config_text = toml::to_string(cfg).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("config.toml"), &config_text)?;
-    let mut setup = setup::build(
+    let mut setup = setup::build::<D>(
         &cfg.scene,
         &cfg.method,
         &cfg.physics,
@@ -354,6 +360,7 @@ fn simulate(
                 &kind_styles(n_kinds),
                 &logged,
                 colouring,
+                D,
             )
             .map_err(std::io::Error::other)?,
         ),
@@ -363,9 +370,9 @@ fn simulate(
     let mut frame = FrameBuffers::new(n_kinds);
     if let Some(s) = &sink {
         let p = &setup.sim.particles;
-        let walls: Vec<[f32; 2]> = (0..p.len())
+        let walls: Vec<[f32; D]> = (0..p.len())
             .filter(|&i| !p.kind[i].is_fluid())
-            .map(|i| [p.pos[i][0] as f32, p.pos[i][1] as f32])
+            .map(|i| p.pos[i].0.map(|c| c as f32))
             .collect();
         s.log_boundary(&walls, radius)
             .map_err(std::io::Error::other)?;
@@ -383,12 +390,14 @@ fn simulate(
     let mut last = Diagnostics::default();
     let mut max_err = 0.0f64;
     let mut growth = Vec::new();
-    let mut record = |sim: &crate::sim::step::Simulation<2>, last: &mut Diagnostics| {
+    let mut vrms = Vec::new();
+    let mut record = |sim: &crate::sim::step::Simulation<D>, last: &mut Diagnostics| {
         let d = diagnostics::measure(sim, &setup.probe);
         max_err = max_err.max(d.mean_density_error);
         if let Some(h) = d.interface_max {
             growth.push((d.time, h));
         }
+        vrms.push((d.time, d.vrms));
         if let Some(s) = &sink {
             let values: Vec<(&str, f64)> = logged
                 .iter()
@@ -490,6 +499,8 @@ fn simulate(
         opt(last.surface_diapirs),
         opt(last.diapir_spacing),
         opt(last.buried_fraction),
+        opt(sim.stokes.as_ref().and_then(|_| fit_vrms_growth(&vrms))),
+        opt(cfg.scene.kind().reference_growth_rate(&cfg.physics)),
     ];
     Ok(Outcome {
         id: spec.id.clone(),
@@ -532,6 +543,71 @@ pub fn fit_growth(series: &[(f64, f64)], y0: f64, top: f64, dx: f64) -> (Option<
     (least_squares_slope(&pts), lid)
 }
 
+/// The creeping-flow growth rate `d ln vrms / dt` at t = 0 ([`fit_initial_growth`]) over the
+/// linear phase: until vrms first exceeds twice its initial value, or the whole run.
+pub fn fit_vrms_growth(vrms: &[(f64, f64)]) -> Option<f64> {
+    let v0 = vrms.first()?.1;
+    let end = vrms
+        .iter()
+        .find(|p| p.1 > 2.0 * v0)
+        .map_or(f64::INFINITY, |p| p.0);
+    fit_initial_growth(vrms, end)
+}
+
+/// Initial growth rate `σ0 = d ln y / dt` at the first point `t0`: the linear coefficient of
+/// the least-squares quadratic `ln y ≈ c0 + σ0 (t - t0) + c2 (t - t0)²` over the points with
+/// `t <= t_max` (at least four, all positive). The quadratic term takes up the acceleration
+/// of a growth that is not purely exponential, which a straight line through `ln y` would
+/// fold into its slope: on the reference solution of van Keken 1a
+/// (`validation::reference::VAN_KEKEN_1A_CURVE`) over `t <= t_peak / 4` the straight line
+/// gives 0.011384 (+4.1 % on linear theory's 0.01094019), this 0.010918 (-0.2 %).
+pub fn fit_initial_growth(curve: &[(f64, f64)], t_max: f64) -> Option<f64> {
+    let t0 = curve.first()?.0;
+    let pts: Vec<(f64, f64)> = curve
+        .iter()
+        .filter(|p| p.0 <= t_max && p.1 > 0.0)
+        .map(|&(t, y)| (t - t0, y.ln()))
+        .collect();
+    let span = pts.iter().map(|p| p.0).fold(0.0, f64::max);
+    if pts.len() < 4 || !(span > 0.0) {
+        return None;
+    }
+    // Normal equations in s = (t - t0) / span, for conditioning.
+    let mut a = [[0.0f64; 3]; 3];
+    let mut b = [0.0f64; 3];
+    for &(t, ly) in &pts {
+        let s = t / span;
+        let basis = [1.0, s, s * s];
+        for r in 0..3 {
+            b[r] += basis[r] * ly;
+            for c in 0..3 {
+                a[r][c] += basis[r] * basis[c];
+            }
+        }
+    }
+    solve3(a, b).map(|c| c[1] / span)
+}
+
+/// The solution of the 3x3 system `a x = b` by Cramer's rule; `None` when `a` is singular.
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |m: &[[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(&a);
+    if !(d.abs() > 0.0) {
+        return None;
+    }
+    Some(std::array::from_fn(|c| {
+        let mut m = a;
+        for r in 0..3 {
+            m[r][c] = b[r];
+        }
+        det(&m) / d
+    }))
+}
+
 /// The least-squares slope of `y` against `t` through at least three points; `None` with fewer
 /// or when every `t` is the same.
 pub fn least_squares_slope(pts: &[(f64, f64)]) -> Option<f64> {
@@ -548,14 +624,14 @@ pub fn least_squares_slope(pts: &[(f64, f64)]) -> Option<f64> {
 }
 
 /// Reused buffers of positions (and colour values) per kind for recording frames.
-struct FrameBuffers {
-    pos: Vec<Vec<[f32; 2]>>,
+struct FrameBuffers<const D: usize> {
+    pos: Vec<Vec<[f32; D]>>,
     val: Vec<Vec<f32>>,
     with_values: bool,
     range: (f32, f32),
 }
 
-impl FrameBuffers {
+impl<const D: usize> FrameBuffers<D> {
     fn new(n_kinds: usize) -> Self {
         FrameBuffers {
             pos: vec![Vec::new(); n_kinds.max(1)],
@@ -565,7 +641,7 @@ impl FrameBuffers {
         }
     }
 
-    fn fill(&mut self, sim: &crate::sim::step::Simulation<2>, colouring: rr::Colouring) {
+    fn fill(&mut self, sim: &crate::sim::step::Simulation<D>, colouring: rr::Colouring) {
         let p = &sim.particles;
         self.pos.iter_mut().for_each(Vec::clear);
         self.val.iter_mut().for_each(Vec::clear);
@@ -577,7 +653,7 @@ impl FrameBuffers {
                 continue;
             }
             let b = k.index().min(self.pos.len() - 1);
-            self.pos[b].push([p.pos[i][0] as f32, p.pos[i][1] as f32]);
+            self.pos[b].push(p.pos[i].0.map(|c| c as f32));
             if self.with_values {
                 let v = match colouring {
                     rr::Colouring::Density => p.rho[i] as f32,
@@ -591,7 +667,7 @@ impl FrameBuffers {
         self.range = if lo < hi { (lo, hi) } else { (lo, lo + 1.0) };
     }
 
-    fn kinds(&self) -> Vec<rr::FrameKind<'_>> {
+    fn kinds(&self) -> Vec<rr::FrameKind<'_, D>> {
         self.pos
             .iter()
             .zip(&self.val)
@@ -637,10 +713,10 @@ impl Progress {
         }
     }
 
-    fn tick(
+    fn tick<const D: usize>(
         &self,
         spec: &RunSpec,
-        sim: &crate::sim::step::Simulation<2>,
+        sim: &crate::sim::step::Simulation<D>,
         end: Option<f64>,
         steps: Option<u64>,
     ) {

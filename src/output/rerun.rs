@@ -4,14 +4,16 @@
 //! | entity path          | data                                                              | when       |
 //! |----------------------|-------------------------------------------------------------------|------------|
 //! | `particles`          | `AnnotationContext`: name and colour per class id                 | static     |
-//! | `particles/<kind>`   | `Points2D`: positions, radius, class id, colours                  | each frame |
-//! | `boundary`           | `Points2D`: wall particles, grey                                  | static     |
+//! | `particles/<kind>`   | `Points2D` (`Points3D` in 3-D): positions, radius, class id, colours | each frame |
+//! | `boundary`           | `Points2D` (`Points3D` in 3-D): wall particles, grey              | static     |
 //! | `config`             | `TextDocument`: the resolved configuration (TOML as `text/plain`) | static     |
 //! | `diagnostics/<name>` | `SeriesLines` name (static), then one `Scalars` per step          | each step  |
 //!
-//! `particles` and `boundary` also carry a static `Transform3D` scaling y by -1: Rerun's 2-D
-//! view always draws +y downwards, the flip makes +y (against gravity) point up on screen.
-//! The logged positions are the simulation's own coordinates.
+//! In 2-D, `particles` and `boundary` also carry a static `Transform3D` scaling y by -1:
+//! Rerun's 2-D view always draws +y downwards, the flip makes +y (against gravity) point up on
+//! screen. In 3-D the root carries static `ViewCoordinates` "right-handed, Y up" (the
+//! simulation's own: `y` against gravity, `z` across the breadth). The logged positions are
+//! the simulation's own coordinates.
 //!
 //! With [`Colouring::Kind`] the colour of a point comes from its class id through the annotation
 //! context; with [`Colouring::Density`] or [`Colouring::Speed`] every point gets an explicit
@@ -23,9 +25,9 @@
 //! seconds). The wall-clock `log_time` timeline is disabled.
 //!
 //! # Blueprint
-//! A default layout is sent with the stream: on the left a 2-D view of `particles/**` and
-//! `boundary` (with the configuration text in a second tab), on the right a column with one
-//! time-series view per diagnostic.
+//! A default layout is sent with the stream: on the left a 2-D (in 3-D, a 3-D) view of
+//! `particles/**` and `boundary` (with the configuration text in a second tab), on the right a
+//! column with one time-series view per diagnostic.
 //!
 //! The `.rrd` footer is written when the sink is closed or dropped.
 
@@ -33,15 +35,15 @@ use std::path::PathBuf;
 
 use anyhow::Context as _;
 use rerun::blueprint::{
-    Blueprint, ContainerLike, Horizontal, Spatial2DView, Tabs, TextDocumentView, TimeSeriesView,
-    Vertical,
+    Blueprint, ContainerLike, Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView,
+    TimeSeriesView, Vertical,
 };
 use rerun::external::re_uri::RedapUri;
 use rerun::sink::{FileSink, GrpcSink};
 use rerun::{
     entity_path, AnnotationContext, ApplicationId, Color, EntityPath, MediaType, Points2D,
-    RecordingStream, RecordingStreamBuilder, Rgba32, Scalars, SeriesLines, TextDocument,
-    Transform3D,
+    Points3D, RecordingStream, RecordingStreamBuilder, Rgba32, Scalars, SeriesLines, TextDocument,
+    Transform3D, ViewCoordinates,
 };
 
 /// The default URL of a Rerun viewer's gRPC proxy (what `rerun` listens on when started).
@@ -105,11 +107,12 @@ pub struct KindStyle {
     pub color: [u8; 4],
 }
 
-/// The positions, and optionally one colouring value per point, of one kind in one frame.
+/// The positions (in `D` = 2 or 3 dimensions), and optionally one colouring value per point,
+/// of one kind in one frame.
 #[derive(Debug, Clone, Copy)]
-pub struct FrameKind<'a> {
+pub struct FrameKind<'a, const D: usize> {
     /// Particle positions in simulation coordinates.
-    pub positions: &'a [[f32; 2]],
+    pub positions: &'a [[f32; D]],
     /// One value per position (density or speed) for [`Colouring::Density`] and
     /// [`Colouring::Speed`]; ignored for [`Colouring::Kind`].
     pub values: Option<&'a [f32]>,
@@ -128,18 +131,21 @@ pub struct RerunSink {
     rec: RecordingStream,
     kinds: Vec<KindEntity>,
     colouring: Colouring,
+    dim: usize,
 }
 
 impl RerunSink {
-    /// Opens the stream(s); logs static: annotation context, the resolved configuration text
-    /// (entity `config`, TOML text document), series styles for each diagnostic name
-    /// (entities `diagnostics/<name>`), and sends a default blueprint: the 2-D particle view
-    /// beside a column of time-series views (one per diagnostic).
+    /// Opens the stream(s) of a `dim`-dimensional run (2 or 3); logs static: annotation
+    /// context, the resolved configuration text (entity `config`, TOML text document), series
+    /// styles for each diagnostic name (entities `diagnostics/<name>`), and sends a default
+    /// blueprint: the 2-D (or 3-D) particle view beside a column of time-series views (one
+    /// per diagnostic).
     /// Disables the wall-clock `log_time` timeline: the logged times depend only on the run.
     ///
     /// `app_id` must not be empty (Rerun replaces dots and unusual characters by `-`). Errors
     /// if the file cannot be created or the URL is not a `rerun+http://host:port/proxy` URL;
     /// an unreachable viewer is not an error here (the stream buffers and retries).
+    #[allow(clippy::too_many_arguments)]
     pub fn create(
         app_id: &str,
         recording_id: &str,
@@ -148,10 +154,15 @@ impl RerunSink {
         kinds: &[KindStyle],
         diagnostics: &[&str],
         colouring: Colouring,
+        dim: usize,
     ) -> anyhow::Result<Self> {
+        anyhow::ensure!(
+            dim == 2 || dim == 3,
+            "a recording is 2-D or 3-D, not {dim}-D"
+        );
         let builder = RecordingStreamBuilder::new(ApplicationId::try_new(app_id)?)
             .recording_id(recording_id)
-            .with_blueprint(default_blueprint(diagnostics));
+            .with_blueprint(default_blueprint(diagnostics, dim));
         let rec = match target {
             Target::File(path) => builder
                 .save(path)
@@ -169,7 +180,6 @@ impl RerunSink {
         };
         rec.set_log_time_enabled(false);
 
-        let flip_y = Transform3D::from_scale((1.0, -1.0, 1.0));
         rec.log_static(
             "particles",
             &AnnotationContext::new(
@@ -178,8 +188,13 @@ impl RerunSink {
                     .map(|k| (k.class_id, k.name.as_str(), Rgba32::from(k.color))),
             ),
         )?;
-        rec.log_static("particles", &flip_y)?;
-        rec.log_static("boundary", &flip_y)?;
+        if dim == 2 {
+            let flip_y = Transform3D::from_scale((1.0, -1.0, 1.0));
+            rec.log_static("particles", &flip_y)?;
+            rec.log_static("boundary", &flip_y)?;
+        } else {
+            rec.log_static("/", &ViewCoordinates::RIGHT_HAND_Y_UP())?;
+        }
         rec.log_static(
             "config",
             &TextDocument::new(config_toml).with_media_type(MediaType::plain_text()),
@@ -202,15 +217,38 @@ impl RerunSink {
             rec,
             kinds,
             colouring,
+            dim,
         })
     }
 
     /// Static wall particles at entity `boundary` (grey), radius `radius`.
-    pub fn log_boundary(&self, positions: &[[f32; 2]], radius: f32) -> anyhow::Result<()> {
-        let points = Points2D::new(positions.iter().copied())
-            .with_radii([radius])
-            .with_colors([Color::from(Rgba32::from(BOUNDARY_COLOR))]);
-        self.rec.log_static("boundary", &points)?;
+    pub fn log_boundary<const D: usize>(
+        &self,
+        positions: &[[f32; D]],
+        radius: f32,
+    ) -> anyhow::Result<()> {
+        self.check_dim::<D>()?;
+        let grey = [Color::from(Rgba32::from(BOUNDARY_COLOR))];
+        if D == 3 {
+            let points = Points3D::new(positions.iter().map(|p| [p[0], p[1], p[D - 1]]))
+                .with_radii([radius])
+                .with_colors(grey);
+            self.rec.log_static("boundary", &points)?;
+        } else {
+            let points = Points2D::new(positions.iter().map(|p| [p[0], p[1]]))
+                .with_radii([radius])
+                .with_colors(grey);
+            self.rec.log_static("boundary", &points)?;
+        }
+        Ok(())
+    }
+
+    fn check_dim<const D: usize>(&self) -> anyhow::Result<()> {
+        anyhow::ensure!(
+            D == self.dim,
+            "{D}-D points logged to a {}-D recording",
+            self.dim
+        );
         Ok(())
     }
 
@@ -222,14 +260,15 @@ impl RerunSink {
     ///
     /// Errors if `frames` does not have one entry per kind, or a kind has values but not one
     /// per position.
-    pub fn log_frame(
+    pub fn log_frame<const D: usize>(
         &self,
         step: u64,
         time: f64,
-        frames: &[FrameKind<'_>],
+        frames: &[FrameKind<'_, D>],
         radius: f32,
         range: (f32, f32),
     ) -> anyhow::Result<()> {
+        self.check_dim::<D>()?;
         anyhow::ensure!(
             frames.len() == self.kinds.len(),
             "log_frame got {} kinds, the sink was created with {}",
@@ -238,12 +277,9 @@ impl RerunSink {
         );
         self.set_time(step, time)?;
         for (kind, frame) in self.kinds.iter().zip(frames) {
-            let mut points = Points2D::new(frame.positions.iter().copied())
-                .with_radii([radius])
-                .with_class_ids([kind.class_id]);
-            if self.colouring != Colouring::Kind {
-                // Always log the colours in these modes (empty without values), so colours of
-                // an earlier frame never carry over.
+            // Always log the colours in the value modes (empty without values), so colours of
+            // an earlier frame never carry over.
+            let colours = if self.colouring != Colouring::Kind {
                 let values = frame.values.unwrap_or_default();
                 anyhow::ensure!(
                     frame.values.is_none() || values.len() == frame.positions.len(),
@@ -252,9 +288,29 @@ impl RerunSink {
                     values.len(),
                     frame.positions.len()
                 );
-                points = points.with_colors(values.iter().map(|&v| viridis(v, range)));
+                Some(values.iter().map(|&v| viridis(v, range)))
+            } else {
+                None
+            };
+            if D == 3 {
+                let at = frame.positions.iter().map(|p| [p[0], p[1], p[D - 1]]);
+                let mut points = Points3D::new(at)
+                    .with_radii([radius])
+                    .with_class_ids([kind.class_id]);
+                if let Some(c) = colours {
+                    points = points.with_colors(c);
+                }
+                self.rec.log(kind.path.clone(), &points)?;
+            } else {
+                let at = frame.positions.iter().map(|p| [p[0], p[1]]);
+                let mut points = Points2D::new(at)
+                    .with_radii([radius])
+                    .with_class_ids([kind.class_id]);
+                if let Some(c) = colours {
+                    points = points.with_colors(c);
+                }
+                self.rec.log(kind.path.clone(), &points)?;
             }
-            self.rec.log(kind.path.clone(), &points)?;
         }
         Ok(())
     }
@@ -309,13 +365,23 @@ fn proxy_uri(url: &str) -> anyhow::Result<rerun::external::re_uri::ProxyUri> {
     }
 }
 
-/// The layout: the particle view (and the configuration in a tab) beside the diagnostics.
-fn default_blueprint(diagnostics: &[&str]) -> Blueprint {
-    let particles = Tabs::new([
+/// The layout: the particle view (2-D or 3-D, after `dim`; and the configuration in a tab)
+/// beside the diagnostics.
+fn default_blueprint(diagnostics: &[&str], dim: usize) -> Blueprint {
+    let contents = ["+ /particles/**", "+ /boundary"];
+    let view: ContainerLike = if dim == 3 {
+        Spatial3DView::new("particles")
+            .with_origin("/")
+            .with_contents(contents)
+            .into()
+    } else {
         Spatial2DView::new("particles")
             .with_origin("/")
-            .with_contents(["+ /particles/**", "+ /boundary"])
-            .into(),
+            .with_contents(contents)
+            .into()
+    };
+    let particles = Tabs::new([
+        view,
         TextDocumentView::new("config")
             .with_origin("/config")
             .into(),

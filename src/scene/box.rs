@@ -16,6 +16,12 @@ pub struct BoxScene {
     /// Initial distribution; default lattice.
     #[serde(deserialize_with = "crate::sim::method::tag_or_table")]
     pub distribution: Distribution,
+    /// Dimension, 2 or 3; default 2.
+    #[serde(skip_serializing_if = "super::is_2d")]
+    pub dim: usize,
+    /// Extent along `z` in 3-D (m); default `width` (a square floor).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub breadth: Option<f64>,
     /// Box width (m); default 1.
     pub width: f64,
     /// Box height (m); default 1.
@@ -32,6 +38,8 @@ impl Default for BoxScene {
             n_particles: None,
             spacing: None,
             distribution: Distribution::default(),
+            dim: 2,
+            breadth: None,
             width: 1.0,
             height: 1.0,
             fill_height: 0.5,
@@ -68,13 +76,14 @@ impl SceneKind for BoxScene {
         Probe::None
     }
 
-    fn build(&self, ctx: &Context, fill: &Fill<'_>) -> Built<2> {
+    fn build<const D: usize>(&self, ctx: &Context, fill: &Fill<'_>) -> Built<D> {
         let (rho0, g, surface) = (ctx.rest_density, ctx.gravity, self.fill_height);
-        let fluid = |_: Vector<2>| 0u8;
+        let fluid = |_: Vector<D>| 0u8;
         // Unlike `assembly::still_water`, the pressure is not clamped at the surface: a
         // jittered particle above it starts below the rest density.
         Tank {
             poly: assembly::rectangle(self.width, self.height),
+            breadth: self.breadth(),
             lid: self.lid,
             regions: &[Region {
                 lo: Vector([0.0, 0.0]),
@@ -85,7 +94,7 @@ impl SceneKind for BoxScene {
             rest: vec![rho0],
             hydro: &|x| rho0 * g * (surface - x[1]),
             probe: self.probe(fill.dx),
-            periodic_x: false,
+            periodic: false,
         }
         .assemble(ctx, fill)
     }

@@ -15,6 +15,12 @@ pub struct DamBreak {
     /// Initial distribution; default lattice.
     #[serde(deserialize_with = "crate::sim::method::tag_or_table")]
     pub distribution: Distribution,
+    /// Dimension, 2 or 3; default 2.
+    #[serde(skip_serializing_if = "super::is_2d")]
+    pub dim: usize,
+    /// Tank breadth along `z` in 3-D, which the column spans (m); default `column_width`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub breadth: Option<f64>,
     /// Tank width (m); default 4.
     pub tank_width: f64,
     /// Tank height (m); default 3.
@@ -31,6 +37,8 @@ impl Default for DamBreak {
             n_particles: None,
             spacing: None,
             distribution: Distribution::default(),
+            dim: 2,
+            breadth: None,
             tank_width: 4.0,
             tank_height: 3.0,
             column_width: 1.0,
@@ -81,9 +89,9 @@ impl SceneKind for DamBreak {
         }
     }
 
-    fn build(&self, ctx: &Context, fill: &Fill<'_>) -> Built<2> {
+    fn build<const D: usize>(&self, ctx: &Context, fill: &Fill<'_>) -> Built<D> {
         let poly = assembly::rectangle(self.tank_width, self.tank_height);
         let fluid = [self.column_width, self.column_height];
-        assembly::still_water(ctx, fill, poly, false, fluid, self.probe(fill.dx))
+        assembly::still_water(ctx, fill, poly, self.breadth(), false, fluid, self.probe(fill.dx))
     }
 }

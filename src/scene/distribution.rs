@@ -45,70 +45,71 @@ pub fn named_rng(seed: u64, name: &str) -> Pcg64 {
     Pcg64::seed_from_u64(seed ^ hash)
 }
 
-/// Points filling the rectangle `[lo, hi]` with spacing `dx` (lattice or jittered), or `n`
+/// Points filling the box `[lo, hi]` with spacing `dx` (lattice or jittered), or `n`
 /// uniform random points when the distribution is random. `keep` filters points (e.g. below
 /// a sloped bed).
-pub fn fill_rect(
+pub fn fill_rect<const D: usize>(
     dist: &Distribution,
-    lo: Vector<2>,
-    hi: Vector<2>,
+    lo: Vector<D>,
+    hi: Vector<D>,
     dx: f64,
     n_random: usize,
     rng: &mut Pcg64,
-    keep: &dyn Fn(Vector<2>) -> bool,
-) -> Vec<Vector<2>> {
+    keep: &dyn Fn(Vector<D>) -> bool,
+) -> Vec<Vector<D>> {
     let mut out = Vec::new();
     match dist {
         Distribution::Random {} => {
             while out.len() < n_random {
-                let x = Vector([
-                    rng.random_range(lo[0]..hi[0]),
-                    rng.random_range(lo[1]..hi[1]),
-                ]);
+                let mut x = Vector::ZERO;
+                for k in 0..D {
+                    x[k] = rng.random_range(lo[k]..hi[k]);
+                }
                 if keep(x) {
                     out.push(x);
                 }
             }
         }
         Distribution::Lattice {} | Distribution::Jittered { .. } => {
-            let n = [
-                ((hi[0] - lo[0]) / dx).round() as usize,
-                ((hi[1] - lo[1]) / dx).round() as usize,
-            ];
-            out = fill_lattice(dist, lo, n, [dx, dx], rng);
+            let n = std::array::from_fn(|k| ((hi[k] - lo[k]) / dx).round() as usize);
+            out = fill_lattice(dist, lo, n, [dx; D], rng);
             out.retain(|&x| keep(x));
         }
     }
     out
 }
 
-/// A lattice of `n[0] x n[1]` points at `lo + ((i + 1/2) s[0], (j + 1/2) s[1])`, each
-/// coordinate then moved by a uniform random amount up to `amplitude` times the smaller
-/// spacing when jittered: it fills `[lo, lo + n s]` exactly.
-pub fn fill_lattice(
+/// A lattice of `n[0] x n[1] (x n[2])` points at `lo + ((i + 1/2) s[0], (j + 1/2) s[1], ...)`,
+/// `x` fastest, each coordinate then moved by a uniform random amount up to `amplitude` times
+/// the smallest spacing when jittered: it fills `[lo, lo + n s]` exactly.
+pub fn fill_lattice<const D: usize>(
     dist: &Distribution,
-    lo: Vector<2>,
-    n: [usize; 2],
-    s: [f64; 2],
+    lo: Vector<D>,
+    n: [usize; D],
+    s: [f64; D],
     rng: &mut Pcg64,
-) -> Vec<Vector<2>> {
+) -> Vec<Vector<D>> {
     let amp = match dist {
-        Distribution::Jittered { amplitude } => *amplitude * s[0].min(s[1]),
+        Distribution::Jittered { amplitude } => {
+            *amplitude * s.iter().copied().fold(f64::INFINITY, f64::min)
+        }
         _ => 0.0,
     };
-    let mut out = Vec::with_capacity(n[0] * n[1]);
-    for j in 0..n[1] {
-        for i in 0..n[0] {
-            let mut x = Vector([
-                lo[0] + (i as f64 + 0.5) * s[0],
-                lo[1] + (j as f64 + 0.5) * s[1],
-            ]);
-            if amp > 0.0 {
-                x[0] += rng.random_range(-amp..=amp);
-                x[1] += rng.random_range(-amp..=amp);
-            }
-            out.push(x);
+    let total: usize = n.iter().product();
+    let mut out = Vec::with_capacity(total);
+    for index in 0..total {
+        let mut rest = index;
+        let mut x = Vector::ZERO;
+        for k in 0..D {
+            x[k] = lo[k] + ((rest % n[k]) as f64 + 0.5) * s[k];
+            rest /= n[k];
         }
+        if amp > 0.0 {
+            for k in 0..D {
+                x[k] += rng.random_range(-amp..=amp);
+            }
+        }
+        out.push(x);
     }
     out
 }

@@ -8,6 +8,7 @@ use super::{
 };
 use crate::sim::method::Method;
 use crate::sim::sedimentation::Sedimentation;
+use crate::sim::vector::Vector;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -29,6 +30,12 @@ pub struct Downbuilding {
     /// Initial distribution; default lattice.
     #[serde(deserialize_with = "crate::sim::method::tag_or_table")]
     pub distribution: Distribution,
+    /// Dimension, 2 or 3; default 2.
+    #[serde(skip_serializing_if = "super::is_2d")]
+    pub dim: usize,
+    /// Extent along `z` in 3-D (m); default `width`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub breadth: Option<f64>,
     /// Box width (m); default 3.
     pub width: f64,
     /// Top of the box, where the sedimentation level stops (m); default 1.
@@ -55,6 +62,8 @@ impl Default for Downbuilding {
             n_particles: None,
             spacing: None,
             distribution: Distribution::default(),
+            dim: 2,
+            breadth: None,
             width: 3.0,
             height: 1.0,
             salt: 0.2,
@@ -65,6 +74,58 @@ impl Default for Downbuilding {
             sedimentation_rate: 0.0,
             fitted: true,
         }
+    }
+}
+
+impl Downbuilding {
+    /// The interface noise: a sum of the modes `cos(m π x / width)` for `m = 1..=modes`
+    /// (in 3-D `cos(m π x / width) cos(n π z / breadth)` for `m, n = 0..=modes`, not both
+    /// 0) with uniform random weights in `[-1, 1]` from the stream `scene.interface`, scaled
+    /// so its largest displacement (on a grid of `64 modes` points, in 3-D `8 modes` per
+    /// axis) is `amplitude`.
+    fn noise<const D: usize>(&self, seed: u64) -> impl Fn(Vector<D>) -> f64 {
+        let (width, breadth, modes) = (self.width, self.breadth(), self.modes);
+        let mut rng = distribution::named_rng(seed, "scene.interface");
+        let pairs: Vec<(u32, u32)> = if D == 3 {
+            (0..=modes)
+                .flat_map(|n| (0..=modes).map(move |m| (m, n)))
+                .filter(|&mn| mn != (0, 0))
+                .collect()
+        } else {
+            (1..=modes).map(|m| (m, 0)).collect()
+        };
+        let weights: Vec<(f64, f64, f64)> = pairs
+            .iter()
+            .map(|&(m, n)| (rng.random_range(-1.0..=1.0), m as f64, n as f64))
+            .collect();
+        let shape = move |x: f64, z: f64| -> f64 {
+            weights
+                .iter()
+                .map(|&(w, m, n)| {
+                    let along = w * (m * PI * x / width).cos();
+                    if n == 0.0 {
+                        along
+                    } else {
+                        along * (n * PI * z / breadth).cos()
+                    }
+                })
+                .sum()
+        };
+        let samples = if D == 3 { 8 } else { 64 } * modes.max(1) as usize;
+        let planes = if D == 3 { samples } else { 0 };
+        let peak = (0..=samples)
+            .flat_map(|i| (0..=planes).map(move |k| (i, k)))
+            .map(|(i, k)| {
+                let z = breadth * k as f64 / samples as f64;
+                shape(width * i as f64 / samples as f64, z).abs()
+            })
+            .fold(0.0, f64::max);
+        let scale = if peak > 0.0 {
+            self.amplitude / peak
+        } else {
+            0.0
+        };
+        move |x: Vector<D>| scale * shape(x[0], if D == 3 { x[D - 1] } else { 0.0 })
     }
 }
 
@@ -111,6 +172,14 @@ impl SceneKind for Downbuilding {
                 self.sedimentation_rate
             ));
         }
+        if self.dim == 3 && self.sedimentation_rate > 0.0 {
+            return Err(format!(
+                "scene.sedimentation_rate = {} with scene.dim = 3: the deposit fills \
+                 columns along x only (src/sim/sedimentation.rs); 3-D down-building runs \
+                 without sedimentation",
+                self.sedimentation_rate
+            ));
+        }
         Ok(())
     }
 
@@ -123,37 +192,20 @@ impl SceneKind for Downbuilding {
             y0: self.salt,
             bin: dx,
             width: self.width,
+            breadth: self.breadth(),
             top: self.height,
         }
     }
 
-    fn build(&self, ctx: &Context, fill: &Fill<'_>) -> Built<2> {
+    fn build<const D: usize>(&self, ctx: &Context, fill: &Fill<'_>) -> Built<D> {
         let (rho0, dx) = (ctx.rest_density, fill.dx);
-        let (width, salt, modes) = (self.width, self.salt, self.modes);
-        // Random noise on the interface: modes 1..=modes with uniform random weights, scaled
-        // so the largest displacement is `amplitude`.
-        let mut rng = distribution::named_rng(ctx.seed, "scene.interface");
-        let weights: Vec<f64> = (0..modes).map(|_| rng.random_range(-1.0..=1.0)).collect();
-        let shape = move |x: f64| -> f64 {
-            weights
-                .iter()
-                .enumerate()
-                .map(|(m, w)| w * ((m as f64 + 1.0) * PI * x / width).cos())
-                .sum()
-        };
-        let samples = 64 * modes.max(1) as usize;
-        let peak = (0..=samples)
-            .map(|i| shape(width * i as f64 / samples as f64).abs())
-            .fold(0.0, f64::max);
-        let scale = if peak > 0.0 {
-            self.amplitude / peak
-        } else {
-            0.0
-        };
-        let y_int = move |x: f64| salt + scale * shape(x);
+        let (width, salt) = (self.width, self.salt);
+        let shape = self.noise::<D>(ctx.seed);
+        let y_int = move |x: Vector<D>| salt + shape(x);
         let fluid = salt + self.overburden;
         let mut built = StokesBox {
             width,
+            breadth: self.breadth(),
             height: fluid,
             interface: salt,
             y_int: &y_int,

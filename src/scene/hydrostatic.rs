@@ -15,6 +15,12 @@ pub struct Hydrostatic {
     /// Initial distribution; default lattice.
     #[serde(deserialize_with = "crate::sim::method::tag_or_table")]
     pub distribution: Distribution,
+    /// Dimension, 2 or 3; default 2.
+    #[serde(skip_serializing_if = "super::is_2d")]
+    pub dim: usize,
+    /// Tank breadth along `z` in 3-D (m); default `width`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub breadth: Option<f64>,
     /// Tank width (m); default 2.
     pub width: f64,
     /// Tank height (m); default 1.
@@ -29,6 +35,8 @@ impl Default for Hydrostatic {
             n_particles: None,
             spacing: None,
             distribution: Distribution::default(),
+            dim: 2,
+            breadth: None,
             width: 2.0,
             height: 1.0,
             depth: 0.9,
@@ -76,9 +84,9 @@ impl SceneKind for Hydrostatic {
         }
     }
 
-    fn build(&self, ctx: &Context, fill: &Fill<'_>) -> Built<2> {
+    fn build<const D: usize>(&self, ctx: &Context, fill: &Fill<'_>) -> Built<D> {
         let poly = assembly::rectangle(self.width, self.height);
         let fluid = [self.width, self.filled_depth(fill.dx, fill.distribution)];
-        assembly::still_water(ctx, fill, poly, false, fluid, self.probe(fill.dx))
+        assembly::still_water(ctx, fill, poly, self.breadth(), false, fluid, self.probe(fill.dx))
     }
 }

@@ -1,7 +1,7 @@
 //! `layered`: two fluids in a box under a lid, the report's diapir set-up (figs. 3.10-3.11).
 
 use super::assembly::{self, two_layer_pressure, Region, Tank};
-use super::{positive, Built, Context, Distribution, Fill, Probe, SceneKind};
+use super::{across_factor, positive, Built, Context, Distribution, Fill, Probe, SceneKind};
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -19,6 +19,12 @@ pub struct Layered {
     /// Initial distribution; default lattice.
     #[serde(deserialize_with = "crate::sim::method::tag_or_table")]
     pub distribution: Distribution,
+    /// Dimension, 2 or 3; default 2.
+    #[serde(skip_serializing_if = "super::is_2d")]
+    pub dim: usize,
+    /// Extent along `z` in 3-D (m); default `width` (a square floor).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub breadth: Option<f64>,
     /// Box width (m); default 2.
     pub width: f64,
     /// Thickness of the light layer (m); default 0.2.
@@ -27,8 +33,12 @@ pub struct Layered {
     pub heavy_thickness: f64,
     /// Heavy over light density (mass) ratio; default 1.3.
     pub density_ratio: f64,
-    /// Interface perturbation `a cos(2π x / width)` amplitude (m); default 0.
+    /// Interface perturbation `a cos(2π x / width)` amplitude (m); default 0. In 3-D with
+    /// `modes_z` above 0 the perturbation is `a cos(2π x / width) cos(2π modes_z z / breadth)`.
     pub perturbation: f64,
+    /// Periods of the perturbation across the breadth in 3-D; default 0 (the same at every
+    /// `z`: the 2-D perturbation extruded).
+    pub modes_z: u32,
     /// Lid on top of the heavy layer; default true.
     pub lid: bool,
 }
@@ -39,11 +49,14 @@ impl Default for Layered {
             n_particles: None,
             spacing: None,
             distribution: Distribution::default(),
+            dim: 2,
+            breadth: None,
             width: 2.0,
             light_thickness: 0.2,
             heavy_thickness: 0.3,
             density_ratio: 1.3,
             perturbation: 0.0,
+            modes_z: 0,
             lid: true,
         }
     }
@@ -78,19 +91,24 @@ impl SceneKind for Layered {
             y0: self.light_thickness,
             bin: (2.0 * dx).max(self.width / 200.0),
             width: self.width,
+            breadth: self.breadth(),
             top: self.light_thickness + self.heavy_thickness,
         }
     }
 
-    fn build(&self, ctx: &Context, fill: &Fill<'_>) -> Built<2> {
+    fn build<const D: usize>(&self, ctx: &Context, fill: &Fill<'_>) -> Built<D> {
         let (rho0, g) = (ctx.rest_density, ctx.gravity);
         let (width, light, perturbation) = (self.width, self.light_thickness, self.perturbation);
         let top = light + self.heavy_thickness;
-        let y_int = move |x: f64| light + perturbation * (2.0 * PI * x / width).cos();
-        let kind = move |x: Vector<2>| u8::from(x[1] > y_int(x[0]));
+        let across = across_factor::<D>(self.modes_z, 2.0 * PI, self.breadth());
+        let y_int = move |x: Vector<D>| {
+            light + perturbation * (2.0 * PI * x[0] / width).cos() * across(x)
+        };
+        let kind = move |x: Vector<D>| u8::from(x[1] > y_int(x));
         let rho_h = rho0 * self.density_ratio;
         Tank {
             poly: assembly::rectangle(width, top),
+            breadth: self.breadth(),
             lid: self.lid,
             regions: &[Region {
                 lo: Vector([0.0, 0.0]),
@@ -99,9 +117,9 @@ impl SceneKind for Layered {
                 keep: &assembly::all,
             }],
             rest: vec![rho0, rho_h],
-            hydro: &|x| two_layer_pressure(x[1], y_int(x[0]), top, rho0, rho_h, g),
+            hydro: &|x| two_layer_pressure(x[1], y_int(x), top, rho0, rho_h, g),
             probe: self.probe(fill.dx),
-            periodic_x: false,
+            periodic: false,
         }
         .assemble(ctx, fill)
     }

@@ -23,8 +23,8 @@ pub use distribution::Distribution;
 use serde::{Deserialize, Serialize};
 pub use walls::WallStyle;
 
-/// The sizing methods of [`SceneKind`] for a struct with the fields `n_particles`, `spacing`
-/// and `distribution`, with `$count` fluid particles by default.
+/// The sizing methods of [`SceneKind`] for a struct with the fields `n_particles`, `spacing`,
+/// `distribution`, `dim` and `breadth`, with `$count` fluid particles by default.
 macro_rules! sizing {
     ($count:expr) => {
         fn default_count(&self) -> usize {
@@ -36,6 +36,8 @@ macro_rules! sizing {
                 n_particles: self.n_particles,
                 spacing: self.spacing,
                 distribution: &self.distribution,
+                dim: self.dim,
+                breadth: self.breadth,
             }
         }
     };
@@ -81,9 +83,9 @@ macro_rules! scenes {
                 }
             }
 
-            fn build_kind(&self, ctx: &Context, fill: &Fill<'_>) -> Built<2> {
+            fn build_kind<const D: usize>(&self, ctx: &Context, fill: &Fill<'_>) -> Built<D> {
                 match self {
-                    $(Scene::$variant(s) => s.build(ctx, fill),)*
+                    $(Scene::$variant(s) => s.build::<D>(ctx, fill),)*
                 }
             }
         }
@@ -101,7 +103,7 @@ scenes! {
     Downbuilding => downbuilding::Downbuilding = "downbuilding",
 }
 
-/// The sizing keys every scene takes: `n_particles`, `spacing`, `distribution`.
+/// The keys every scene takes: `n_particles`, `spacing`, `distribution`, `dim`, `breadth`.
 #[derive(Clone, Copy, Debug)]
 pub struct Sizing<'a> {
     /// Fluid particles wanted.
@@ -110,6 +112,20 @@ pub struct Sizing<'a> {
     pub spacing: Option<f64>,
     /// Initial placement.
     pub distribution: &'a Distribution,
+    /// Dimension, 2 or 3.
+    pub dim: usize,
+    /// Extent along `z` in 3-D (m); default the fluid's width.
+    pub breadth: Option<f64>,
+}
+
+/// `dim = 2`, the default: skipped when a configuration is written out.
+pub fn is_2d(dim: &usize) -> bool {
+    *dim == 2
+}
+
+/// The default dimension, 2.
+pub fn two() -> usize {
+    2
 }
 
 /// How a builder fills its fluid regions, resolved from the sizing keys.
@@ -138,6 +154,14 @@ pub trait SceneKind {
     fn fluid_area(&self) -> f64 {
         self.fit_width() * self.fluid_height()
     }
+    /// The extent along `z` in 3-D (m): `breadth`, by default the fluid's width.
+    fn breadth(&self) -> f64 {
+        self.sizing().breadth.unwrap_or(self.fit_width())
+    }
+    /// Why the kind has no 3-D form; `None` when it has one.
+    fn no_3d_form(&self) -> Option<&'static str> {
+        None
+    }
     /// The characteristic length (m) that resolutions are measured in (particles per
     /// length): depth, column width, box width or height.
     fn length(&self) -> f64;
@@ -153,21 +177,46 @@ pub trait SceneKind {
     }
     /// The scene-specific diagnostics at spacing `dx`.
     fn probe(&self, dx: f64) -> Probe;
-    /// Builds the particles. `ctx.walls` must already reflect the method's support radius.
-    fn build(&self, ctx: &Context, fill: &Fill<'_>) -> Built<2>
+    /// The growth rate (1/s) that linear theory gives the scene's instability under
+    /// `physics`, where it has one.
+    fn reference_growth_rate(&self, _physics: &crate::physics::Physics) -> Option<f64> {
+        None
+    }
+    /// Builds the particles in `D` dimensions (2, or 3 where the kind has a 3-D form: `y` is
+    /// up in both, `z` runs across the breadth). `ctx.walls` must already reflect the
+    /// method's support radius.
+    fn build<const D: usize>(&self, ctx: &Context, fill: &Fill<'_>) -> Built<D>
     where
         Self: Sized;
 }
 
 impl Scene {
-    /// Particle spacing (m): `spacing` if set, else `sqrt(area / n_particles)` rounded so that
-    /// a whole number of lattice columns fills the fluid's width.
+    /// The dimension of the scene (`scene.dim`, 2 or 3).
+    pub fn dim(&self) -> usize {
+        self.kind().sizing().dim
+    }
+
+    /// The volume (area in 2-D) of the initial fluid.
+    fn fluid_volume(&self) -> f64 {
+        let k = self.kind();
+        match self.dim() {
+            3 => k.fluid_area() * k.breadth(),
+            _ => k.fluid_area(),
+        }
+    }
+
+    /// Particle spacing (m): `spacing` if set, else `sqrt(area / n_particles)` (in 3-D
+    /// `cbrt(volume / n_particles)`) rounded so that a whole number of lattice columns fills
+    /// the fluid's width.
     pub fn spacing(&self) -> f64 {
         let k = self.kind();
         let s = k.sizing();
         s.spacing.unwrap_or_else(|| {
-            let n = s.n_particles.unwrap_or(k.default_count());
-            let raw = (k.fluid_area() / n as f64).sqrt();
+            let n = s.n_particles.unwrap_or(k.default_count()) as f64;
+            let raw = match s.dim {
+                3 => (self.fluid_volume() / n).cbrt(),
+                _ => (k.fluid_area() / n).sqrt(),
+            };
             let w = k.fit_width();
             w / (w / raw).round().max(1.0)
         })
@@ -204,6 +253,24 @@ impl Scene {
                 ));
             }
         }
+        match (s.dim, self.kind().no_3d_form()) {
+            (2, _) => {
+                if let Some(b) = s.breadth {
+                    return Err(format!(
+                        "scene.breadth ({b}) is the extent along z of a 3-D scene: set \
+                         scene.dim = 3 or remove it"
+                    ));
+                }
+            }
+            (3, Some(why)) => {
+                return Err(format!(
+                    "scene.dim = 3: scene.kind = \"{}\" has no 3-D form ({why})",
+                    self.tag()
+                ))
+            }
+            (3, None) => positive(&[("breadth", self.kind().breadth())])?,
+            (d, _) => return Err(format!("scene.dim must be 2 or 3, got {d}")),
+        }
         self.kind().validate()
     }
 
@@ -217,14 +284,19 @@ impl Scene {
         self.kind().check_method(method)
     }
 
-    /// Builds the particles. `ctx.walls` must already reflect the method's support radius.
-    pub fn build(&self, ctx: &Context) -> Built<2> {
+    /// Builds the particles in `D = scene.dim` dimensions. `ctx.walls` must already reflect
+    /// the method's support radius.
+    pub fn build<const D: usize>(&self, ctx: &Context) -> Built<D> {
+        assert_eq!(D, self.dim(), "a scene is built in its own dimension");
         let k = self.kind();
         let s = k.sizing();
         // A random distribution sized by spacing draws as many particles as a lattice holds.
         let n_random = match (s.n_particles, s.spacing) {
             (Some(n), _) => n,
-            (None, Some(dx)) => (k.fluid_area() / (dx * dx)).round().max(1.0) as usize,
+            (None, Some(dx)) => {
+                let cell = assembly::cell_volume::<D>(dx);
+                (self.fluid_volume() / cell).round().max(1.0) as usize
+            }
             (None, None) => k.default_count(),
         };
         let fill = Fill {
@@ -232,7 +304,24 @@ impl Scene {
             distribution: s.distribution,
             n_random,
         };
-        self.build_kind(ctx, &fill)
+        self.build_kind::<D>(ctx, &fill)
+    }
+}
+
+/// The factor `cos(angle modes_z z / breadth)` by which a 3-D interface perturbation varies
+/// along `z`; 1 in 2-D and when `modes_z` is 0 (the 2-D perturbation extruded).
+pub fn across_factor<const D: usize>(
+    modes_z: u32,
+    angle: f64,
+    breadth: f64,
+) -> impl Fn(crate::sim::vector::Vector<D>) -> f64 + Copy {
+    let k = angle * modes_z as f64 / breadth;
+    move |x| {
+        if D == 3 && modes_z > 0 {
+            (k * x[2]).cos()
+        } else {
+            1.0
+        }
     }
 }
 
@@ -312,6 +401,8 @@ pub enum Probe {
         bin: f64,
         /// Domain width (m).
         width: f64,
+        /// Domain breadth along `z` in 3-D (m).
+        breadth: f64,
         /// Height of the lid or top wall (m).
         top: f64,
     },
@@ -324,6 +415,8 @@ pub enum Probe {
         bin: f64,
         /// Domain width (m).
         width: f64,
+        /// Domain breadth along `z` in 3-D (m).
+        breadth: f64,
         /// Top of the box, where sedimentation stops (m).
         top: f64,
     },

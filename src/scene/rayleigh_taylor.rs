@@ -1,7 +1,7 @@
 //! `rayleigh_taylor`: heavy fluid over light in a periodic box (He et al. 1999).
 
 use super::assembly::{self, two_layer_pressure, Region, Tank};
-use super::{fits, positive, Built, Context, Distribution, Fill, Probe, SceneKind};
+use super::{across_factor, fits, positive, Built, Context, Distribution, Fill, Probe, SceneKind};
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -18,14 +18,24 @@ pub struct RayleighTaylor {
     /// Initial distribution; default lattice.
     #[serde(deserialize_with = "crate::sim::method::tag_or_table")]
     pub distribution: Distribution,
+    /// Dimension, 2 or 3; default 2.
+    #[serde(skip_serializing_if = "super::is_2d")]
+    pub dim: usize,
+    /// Period along `z` in 3-D (m); default `width`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub breadth: Option<f64>,
     /// Box width W (m); default 0.25.
     pub width: f64,
     /// Box height (m); default 1 (= 4 W).
     pub height: f64,
     /// Mean interface height (m); default 0.5.
     pub interface: f64,
-    /// Perturbation amplitude over width; default 0.1.
+    /// Perturbation amplitude over width; default 0.1. In 3-D with `modes_z` above 0 the
+    /// interface is `interface + amplitude width cos(2π x / width) cos(2π modes_z z / breadth)`.
     pub amplitude: f64,
+    /// Periods of the perturbation across the breadth in 3-D; default 0 (the 2-D interface
+    /// extruded).
+    pub modes_z: u32,
     /// Heavy over light density ratio; default 3 (Atwood number 0.5).
     pub density_ratio: f64,
 }
@@ -36,10 +46,13 @@ impl Default for RayleighTaylor {
             n_particles: None,
             spacing: None,
             distribution: Distribution::default(),
+            dim: 2,
+            breadth: None,
             width: 0.25,
             height: 1.0,
             interface: 0.5,
             amplitude: 0.1,
+            modes_z: 0,
             density_ratio: 3.0,
         }
     }
@@ -70,15 +83,20 @@ impl SceneKind for RayleighTaylor {
         fits(self.interface, self.height, "interface", "height")
     }
 
-    /// A periodic width must hold three support radii.
+    /// A periodic width (and, in 3-D, breadth) must hold three support radii.
     fn check_support(&self, support: f64) -> Result<(), String> {
-        let width = self.width;
-        if width < 3.0 * support * (1.0 + 1e-9) {
-            return Err(format!(
-                "scene.width ({width} m) must be at least three kernel support radii \
-                 ({:.4} m) along the periodic axis: refine the spacing or shrink h",
-                3.0 * support
-            ));
+        let mut periods = vec![("width", self.width)];
+        if self.dim == 3 {
+            periods.push(("breadth", self.breadth()));
+        }
+        for (key, length) in periods {
+            if length < 3.0 * support * (1.0 + 1e-9) {
+                return Err(format!(
+                    "scene.{key} ({length} m) must be at least three kernel support radii \
+                     ({:.4} m) along the periodic axis: refine the spacing or shrink h",
+                    3.0 * support
+                ));
+            }
         }
         Ok(())
     }
@@ -88,19 +106,24 @@ impl SceneKind for RayleighTaylor {
             y0: self.interface,
             bin: (2.0 * dx).max(self.width / 200.0),
             width: self.width,
+            breadth: self.breadth(),
             top: self.height,
         }
     }
 
-    fn build(&self, ctx: &Context, fill: &Fill<'_>) -> Built<2> {
+    fn build<const D: usize>(&self, ctx: &Context, fill: &Fill<'_>) -> Built<D> {
         let (rho0, g) = (ctx.rest_density, ctx.gravity);
         let (width, height, interface, amplitude) =
             (self.width, self.height, self.interface, self.amplitude);
-        let y_int = move |x: f64| interface + amplitude * width * (2.0 * PI * x / width).cos();
-        let kind = move |x: Vector<2>| u8::from(x[1] > y_int(x[0]));
+        let across = across_factor::<D>(self.modes_z, 2.0 * PI, self.breadth());
+        let y_int = move |x: Vector<D>| {
+            interface + amplitude * width * (2.0 * PI * x[0] / width).cos() * across(x)
+        };
+        let kind = move |x: Vector<D>| u8::from(x[1] > y_int(x));
         let rho_h = rho0 * self.density_ratio;
         Tank {
             poly: assembly::rectangle(width, height),
+            breadth: self.breadth(),
             lid: true,
             regions: &[Region {
                 lo: Vector([0.0, 0.0]),
@@ -109,9 +132,9 @@ impl SceneKind for RayleighTaylor {
                 keep: &assembly::all,
             }],
             rest: vec![rho0, rho_h],
-            hydro: &|x| two_layer_pressure(x[1], y_int(x[0]), height, rho0, rho_h, g),
+            hydro: &|x| two_layer_pressure(x[1], y_int(x), height, rho0, rho_h, g),
             probe: self.probe(fill.dx),
-            periodic_x: true,
+            periodic: true,
         }
         .assemble(ctx, fill)
     }

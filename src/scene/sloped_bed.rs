@@ -17,6 +17,12 @@ pub struct SlopedBed {
     /// Initial distribution; default lattice.
     #[serde(deserialize_with = "crate::sim::method::tag_or_table")]
     pub distribution: Distribution,
+    /// Dimension: only 2 (the sloped bed has no 3-D form).
+    #[serde(skip_serializing_if = "super::is_2d")]
+    pub dim: usize,
+    /// Refused, as `dim = 3` is: the sloped bed has no 3-D form.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub breadth: Option<f64>,
     /// Tank width (m); default 4.
     pub tank_width: f64,
     /// Tank height (m); default 2.
@@ -37,6 +43,8 @@ impl Default for SlopedBed {
             n_particles: None,
             spacing: None,
             distribution: Distribution::default(),
+            dim: 2,
+            breadth: None,
             tank_width: 4.0,
             tank_height: 2.0,
             column_width: 1.0,
@@ -85,11 +93,15 @@ impl SceneKind for SlopedBed {
         )
     }
 
+    fn no_3d_form(&self) -> Option<&'static str> {
+        Some("its bed is the report's 2-D profile (fig. 3.8)")
+    }
+
     fn probe(&self, _dx: f64) -> Probe {
         Probe::None
     }
 
-    fn build(&self, ctx: &Context, fill: &Fill<'_>) -> Built<2> {
+    fn build<const D: usize>(&self, ctx: &Context, fill: &Fill<'_>) -> Built<D> {
         let w = self.tank_width;
         let rise = self.slope * (w - self.slope_start);
         let top = self.tank_height.max(rise + fill.dx);
@@ -102,6 +114,6 @@ impl SceneKind for SlopedBed {
             v(0.0, top),
         ];
         let fluid = [self.column_width, self.column_height];
-        assembly::still_water(ctx, fill, poly, false, fluid, self.probe(fill.dx))
+        assembly::still_water(ctx, fill, poly, self.breadth(), false, fluid, self.probe(fill.dx))
     }
 }

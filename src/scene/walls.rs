@@ -72,7 +72,7 @@ pub fn wall_particles(
 }
 
 /// True when `x` and the four points `margin` away from it are all inside the polygon.
-fn inside_by(container: &Walls<2>, x: Vector<2>, margin: f64) -> bool {
+pub fn inside_by(container: &Walls<2>, x: Vector<2>, margin: f64) -> bool {
     [
         Vector([0.0, 0.0]),
         Vector([margin, 0.0]),
@@ -82,4 +82,70 @@ fn inside_by(container: &Walls<2>, x: Vector<2>, margin: f64) -> bool {
     ]
     .iter()
     .all(|&d| container.contains(x + d))
+}
+
+/// Where a 3-D tank's lattice and walls lie along `z` (the breadth `[0, b]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Across {
+    /// The `z` of the fluid's lattice planes and of the side walls' particles across the
+    /// breadth (and, with end walls, behind them: the side walls cover the edges).
+    pub planes: Vec<f64>,
+    /// The `z` of the end walls' layers (at or behind `z = 0` and `z = b`); none when
+    /// periodic along `z`.
+    pub ends: Vec<f64>,
+}
+
+impl Across {
+    /// The layout for breadth `b` at spacing `dx`: `round(b / dx)` planes `(k + 1/2) b / n`
+    /// and end layers `dx/2, 3dx/2, ...` behind both ends, or with `style.on_line` planes
+    /// `k b / n` (`k = 0..=n`) and one end layer on each end plane; no end walls when
+    /// `periodic`.
+    pub fn new(b: f64, dx: f64, style: WallStyle, periodic: bool) -> Across {
+        let n = ((b / dx).round() as usize).max(1);
+        let s = b / n as f64;
+        if style.on_line && !periodic {
+            return Across {
+                planes: (0..=n).map(|k| k as f64 * s).collect(),
+                ends: vec![0.0, b],
+            };
+        }
+        let interior: Vec<f64> = (0..n).map(|k| (k as f64 + 0.5) * s).collect();
+        if periodic {
+            return Across {
+                planes: interior,
+                ends: Vec::new(),
+            };
+        }
+        let behind: Vec<f64> = (0..style.layers)
+            .flat_map(|l| {
+                let off = (l as f64 + 0.5) * dx;
+                [-off, b + off]
+            })
+            .collect();
+        let mut planes = interior;
+        planes.extend_from_slice(&behind);
+        Across {
+            planes,
+            ends: behind,
+        }
+    }
+}
+
+/// Wall particles of a 3-D tank: the 2-D wall points `sides` (behind the container's edges
+/// in the `x`-`y` plane) at every `z` of `across.planes`, and the points `section` (filling
+/// the container's cross-section) at every `z` of `across.ends`.
+pub fn extrude(sides: &[Vector<2>], section: &[Vector<2>], across: &Across) -> Vec<Vector<3>> {
+    let at = |x: Vector<2>, z: f64| Vector([x[0], x[1], z]);
+    let mut out: Vec<Vector<3>> = across
+        .planes
+        .iter()
+        .flat_map(|&z| sides.iter().map(move |&x| at(x, z)))
+        .collect();
+    out.extend(
+        across
+            .ends
+            .iter()
+            .flat_map(|&z| section.iter().map(move |&x| at(x, z))),
+    );
+    out
 }

@@ -61,16 +61,25 @@ impl<const D: usize> Domain<D> {
 }
 
 /// The container: a closed polygon in the `x`-`y` plane (counter-clockwise) that fluid
-/// particles must stay inside, or none for scenes without walls.
+/// particles must stay inside, or none for scenes without walls; in 3-D the polygon is
+/// extruded along `z` over `span`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Walls<const D: usize> {
     /// Polygon vertices; empty means no container check.
     pub polygon: Vec<Vector<D>>,
+    /// In 3-D, the extent `[lo, hi]` along `z` (m); none: unbounded along `z`.
+    pub span: Option<[f64; 2]>,
 }
 
 impl<const D: usize> Walls<D> {
-    /// True when `x` lies inside the polygon (even-odd rule on the first two coordinates).
+    /// True when `x` lies inside the polygon (even-odd rule on the first two coordinates) and,
+    /// in 3-D, within `span` along `z`.
     pub fn contains(&self, x: Vector<D>) -> bool {
+        if let Some([lo, hi]) = self.span {
+            if D > 2 && !(x[2] >= lo && x[2] <= hi) {
+                return false;
+            }
+        }
         let n = self.polygon.len();
         if n < 3 {
             return true;

@@ -71,7 +71,9 @@
 //! 1.2 / 0.0 / -0.2 % off without it, and the initial growth rate fell from +8.0 / +4.8 / +4.6
 //! to +2.8 / +1.5 % (40 / 60). Mirror planes are free-slip: every particle within
 //! reach of a plane has an image across it with the normal velocity reversed (exact for a
-//! flow symmetric about the plane, as in the van Keken et al. 1997 benchmark). A free
+//! flow symmetric about the plane, as in the van Keken et al. 1997 benchmark); near the edge
+//! where two planes of different axes meet (3-D boxes with mirror sides and ends) also an
+//! image across both. A free
 //! surface needs no condition: the sums simply end there.
 
 use super::domain::{Mirror, Walls};
@@ -293,12 +295,36 @@ pub enum SolveError {
     NotPositiveDefinite,
 }
 
-/// A neighbour of a fluid particle: particle index, and the mirror (`0` for the particle
-/// itself, `m + 1` for its image across plane `m`).
+/// A neighbour of a fluid particle: particle index, and the mirror planes it is seen across
+/// (bit `m` set: across plane `m`; `0` for the particle itself).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Pair {
     j: u32,
     image: u8,
+}
+
+/// The images a particle can have: every non-empty set of mirror planes (as a bit mask) of
+/// pairwise different axes (two parallel planes never both reflect one neighbour), in
+/// increasing mask order, so single planes come in their order when all are parallel.
+fn image_masks(mirrors: &[Mirror]) -> Vec<u8> {
+    assert!(mirrors.len() <= 8, "at most eight mirror planes");
+    (1..(1u16 << mirrors.len()))
+        .map(|m| m as u8)
+        .filter(|&mask| {
+            let axes: Vec<usize> = planes(mask).map(|m| mirrors[m].axis).collect();
+            (1..axes.len()).all(|a| !axes[..a].contains(&axes[a]))
+        })
+        .collect()
+}
+
+/// The planes of an image mask.
+fn planes(mask: u8) -> impl Iterator<Item = usize> {
+    (0..8).filter(move |m| mask & (1 << m) != 0)
+}
+
+/// `x` reflected across every plane of `mask`.
+fn reflect_all<const D: usize>(mirrors: &[Mirror], mask: u8, x: Vector<D>) -> Vector<D> {
+    planes(mask).fold(x, |x, m| mirrors[m].reflect(x))
 }
 
 /// State kept between steps: neighbour lists with skin, the matrix pattern and its symbolic
@@ -395,6 +421,7 @@ impl<const D: usize> Solver<D> {
                 self.dof.push(NO_DOF);
             }
         }
+        let masks = image_masks(mirrors);
         let lists: Vec<Vec<Pair>> = self
             .particle_of
             .par_iter()
@@ -409,12 +436,12 @@ impl<const D: usize> Solver<D> {
                         });
                     }
                 });
-                for (m, mirror) in mirrors.iter().enumerate() {
-                    let xm = mirror.reflect(p.pos[i]);
+                for &mask in &masks {
+                    let xm = reflect_all(mirrors, mask, p.pos[i]);
                     grid.for_each_near_point(&p.pos, xm, |j, _, _| {
                         out.push(Pair {
                             j: j as u32,
-                            image: m as u8 + 1,
+                            image: mask,
                         });
                     });
                 }
@@ -655,8 +682,8 @@ impl<const D: usize> Solver<D> {
                     add_block(&mut diag, &pm, scale);
                     if b != NO_DOF {
                         let mut off = pm;
-                        if pair.image > 0 {
-                            let axis = ctx.mirrors[pair.image as usize - 1].axis;
+                        for m in planes(pair.image) {
+                            let axis = ctx.mirrors[m].axis;
                             for row in off.iter_mut() {
                                 row[axis] = -row[axis];
                             }
@@ -926,7 +953,7 @@ impl<const D: usize> Solver<D> {
 }
 
 /// Neighbour `pair` of particle `i`: the neighbour's index and `x_i - x_j`, with `x_j`
-/// reflected across its mirror plane for an image.
+/// reflected across the mirror planes of its image.
 fn separation<const D: usize>(
     pos: &[Vector<D>],
     mirrors: &[Mirror],
@@ -934,10 +961,7 @@ fn separation<const D: usize>(
     pair: Pair,
 ) -> (usize, Vector<D>) {
     let j = pair.j as usize;
-    let xj = match pair.image {
-        0 => pos[j],
-        m => mirrors[m as usize - 1].reflect(pos[j]),
-    };
+    let xj = reflect_all(mirrors, pair.image, pos[j]);
     (j, pos[i] - xj)
 }
 
@@ -958,11 +982,11 @@ fn push_merge<const D: usize>(row: &mut Vec<(u32, Vector<D>)>, b: u32, g: Vector
     }
 }
 
-/// A vector seen through the image across mirror `image` (0: none): since
+/// A vector seen through the image across the planes of `image` (0: none): since
 /// `(S v)·g = v·(S g)`, reflecting the coefficient reflects the neighbour's velocity.
 fn reflect_vec<const D: usize>(mirrors: &[Mirror], image: u8, mut g: Vector<D>) -> Vector<D> {
-    if image > 0 {
-        let axis = mirrors[image as usize - 1].axis;
+    for m in planes(image) {
+        let axis = mirrors[m].axis;
         g[axis] = -g[axis];
     }
     g

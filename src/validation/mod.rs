@@ -51,6 +51,7 @@ pub mod reference;
 
 pub use crate::experiment::definition::{Case, Quick, Section};
 
+pub use crate::experiment::runner::fit_initial_growth;
 use crate::experiment::runner::{self, Options, Outcome, Status, SUMMARY_COLUMNS};
 use crate::experiment::{sweep, DefinitionError, Experiment, RunSpec};
 use crate::output::csv::{fmt, read_table, write_table};
@@ -619,60 +620,6 @@ pub fn main_peak(curve: &[(f64, f64)]) -> Option<(f64, f64)> {
     let tv = tv.clamp(t0, t2);
     let yv = y1 + d0 * (tv - t1) + curvature * (tv - t0) * (tv - t1);
     Some((tv, yv.max(y1)))
-}
-
-/// Initial growth rate `σ0 = d ln y / dt` at the first point `t0`: the linear coefficient of
-/// the least-squares quadratic `ln y ≈ c0 + σ0 (t - t0) + c2 (t - t0)²` over the points with
-/// `t <= t_max` (at least four, all positive). The quadratic term takes up the acceleration
-/// of a growth that is not purely exponential, which a straight line through `ln y` would
-/// fold into its slope: on the reference solution of van Keken 1a
-/// ([`reference::VAN_KEKEN_1A_CURVE`]) over `t <= t_peak / 4` the straight line gives
-/// 0.011384 (+4.1 % on linear theory's 0.01094019), this 0.010918 (-0.2 %).
-pub fn fit_initial_growth(curve: &[(f64, f64)], t_max: f64) -> Option<f64> {
-    let t0 = curve.first()?.0;
-    let pts: Vec<(f64, f64)> = curve
-        .iter()
-        .filter(|p| p.0 <= t_max && p.1 > 0.0)
-        .map(|&(t, y)| (t - t0, y.ln()))
-        .collect();
-    let span = pts.iter().map(|p| p.0).fold(0.0, f64::max);
-    if pts.len() < 4 || !(span > 0.0) {
-        return None;
-    }
-    // Normal equations in s = (t - t0) / span, for conditioning.
-    let mut a = [[0.0f64; 3]; 3];
-    let mut b = [0.0f64; 3];
-    for &(t, ly) in &pts {
-        let s = t / span;
-        let basis = [1.0, s, s * s];
-        for r in 0..3 {
-            b[r] += basis[r] * ly;
-            for c in 0..3 {
-                a[r][c] += basis[r] * basis[c];
-            }
-        }
-    }
-    solve3(a, b).map(|c| c[1] / span)
-}
-
-/// The solution of the 3x3 system `a x = b` by Cramer's rule; `None` when `a` is singular.
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(&a);
-    if !(d.abs() > 0.0) {
-        return None;
-    }
-    Some(std::array::from_fn(|c| {
-        let mut m = a;
-        for r in 0..3 {
-            m[r][c] = b[r];
-        }
-        det(&m) / d
-    }))
 }
 
 /// [`rms_relative_error`] of `simulated` against `reference`; also appends the simulated

@@ -100,6 +100,8 @@ fn minimal_definition_loads_with_defaults() {
             height: 1.0,
             fill_height: 0.5,
             lid: false,
+            dim: 2,
+            breadth: None,
         })
     );
     assert_eq!(cfg.method, Method::default());

@@ -23,7 +23,7 @@ fn run(scene: &str, method: &str, threads: usize) -> (State, usize) {
         let parsed: Scene = toml::from_str(scene).expect("scene parses");
         let method: Method = toml::from_str(method).expect("method parses");
         method.validate().expect("method is valid");
-        let mut setup = build(&parsed, &method, &Physics::default(), &Limits::default(), 7);
+        let mut setup = build::<2>(&parsed, &method, &Physics::default(), &Limits::default(), 7);
         for step in 0..STEPS {
             if let Err(f) = setup.sim.advance() {
                 panic!("{threads} threads: {scene} failed at step {step}: {f}");

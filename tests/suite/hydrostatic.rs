@@ -24,7 +24,7 @@ fn hydrostatic_tank_settles_to_rho_g_h() {
     let method: Method = toml::from_str(METHOD).expect("method parses");
     method.validate().expect("method is valid");
     let physics = Physics::default();
-    let mut setup = build(&scene, &method, &physics, &Limits::default(), 1);
+    let mut setup = build::<2>(&scene, &method, &physics, &Limits::default(), 1);
     let Probe::Hydrostatic { depth } = setup.probe else {
         panic!(
             "the hydrostatic scene has no hydrostatic probe: {:?}",

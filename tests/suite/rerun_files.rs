@@ -69,6 +69,10 @@ fn kinds() -> Vec<KindStyle> {
 const DIAGNOSTICS: [&str; 3] = ["kinetic_energy", "max_density_error", "mass"];
 
 fn open(path: &Path, colouring: Colouring) -> RerunSink {
+    open_dim(path, colouring, 2)
+}
+
+fn open_dim(path: &Path, colouring: Colouring, dim: usize) -> RerunSink {
     RerunSink::create(
         "sphlab_test",
         "rerun-files-test",
@@ -77,6 +81,7 @@ fn open(path: &Path, colouring: Colouring) -> RerunSink {
         &kinds(),
         &DIAGNOSTICS,
         colouring,
+        dim,
     )
     .expect("creating the sink")
 }
@@ -202,6 +207,58 @@ fn interrupted_recording_still_verifies() {
     assert_eq!(
         rows_with(&chunks, "/particles/light", "Points2D:positions"),
         FRAMES as usize
+    );
+
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_3d_recording_holds_points3d_with_y_up_and_refuses_2d_points() {
+    const FRAMES: u64 = 4;
+    let dir = scratch_dir("three-d");
+    let path = dir.join("run.rrd");
+    let sink = open_dim(&path, Colouring::Kind, 3);
+    sink.log_boundary(&[[0.0, 0.0, 0.0], [0.5, 0.0, 0.1]], 0.01)
+        .expect("logging the boundary");
+    assert!(
+        sink.log_boundary(&[[0.0, 0.0]], 0.01).is_err(),
+        "2-D points in a 3-D recording"
+    );
+    for n in 0..FRAMES {
+        let y = 0.5 - n as f32 * 0.01;
+        let light = [[0.1, y, 0.2], [0.2, y, 0.3]];
+        let heavy = [[0.1, 0.1, 0.1]];
+        let frames = [
+            FrameKind {
+                positions: &light,
+                values: None,
+            },
+            FrameKind {
+                positions: &heavy,
+                values: None,
+            },
+        ];
+        sink.log_frame(n, n as f64 * 1e-3, &frames, 0.01, (0.0, 1.0))
+            .expect("logging a frame");
+    }
+    sink.close().expect("closing the sink");
+
+    run_cli(&["rrd", "verify"], &path);
+    let chunks = chunk_lines(&run_cli(&["rrd", "print", "-v"], &path));
+    for entity in ["/particles/light", "/particles/heavy"] {
+        assert_eq!(
+            rows_with(&chunks, entity, "Points3D:positions"),
+            FRAMES as usize,
+            "{entity}"
+        );
+        assert_eq!(rows_with(&chunks, entity, "Points2D:positions"), 0);
+    }
+    assert_eq!(rows_with(&chunks, "/boundary", "Points3D:positions"), 1);
+    assert_eq!(rows_with(&chunks, "/", "ViewCoordinates:xyz"), 1);
+    assert_eq!(
+        rows_with(&chunks, "/particles", "Transform3D"),
+        0,
+        "no y flip"
     );
 
     std::fs::remove_dir_all(&dir).ok();

@@ -42,7 +42,7 @@ const DIAGNOSTICS_COLUMNS: [&str; 35] = [
     "buried_fraction",
 ];
 
-const SUMMARY_COLUMNS: [&str; 23] = [
+const SUMMARY_COLUMNS: [&str; 25] = [
     "scene",
     "method",
     "n_particles",
@@ -66,6 +66,8 @@ const SUMMARY_COLUMNS: [&str; 23] = [
     "surface_diapirs",
     "diapir_spacing",
     "buried_fraction",
+    "vrms_growth_rate",
+    "linear_growth_rate",
 ];
 
 const PAIR: &str =

@@ -30,7 +30,7 @@ const SCENES: [&str; 6] = [
     "kind = \"rayleigh_taylor\"\nspacing = 0.0125",
 ];
 
-fn setup(scene: &str, method: &str, seed: u64) -> Setup {
+fn setup(scene: &str, method: &str, seed: u64) -> Setup<2> {
     let scene: Scene = toml::from_str(scene).expect("scene parses");
     scene.validate().expect("scene is valid");
     let method: Method = toml::from_str(method).expect("method parses");
@@ -45,7 +45,7 @@ fn setup(scene: &str, method: &str, seed: u64) -> Setup {
 }
 
 /// Runs `steps` steps, returning the first failure.
-fn run(s: &mut Setup, steps: usize) -> Result<(), Failure> {
+fn run(s: &mut Setup<2>, steps: usize) -> Result<(), Failure> {
     for _ in 0..steps {
         s.sim.advance()?;
     }
@@ -156,7 +156,7 @@ struct Sides {
     top: usize,
 }
 
-fn sides(s: &Setup, width: f64, top: f64) -> Sides {
+fn sides(s: &Setup<2>, width: f64, top: f64) -> Sides {
     let p = &s.sim.particles;
     let mut out = Sides {
         bottom: 0,

@@ -244,7 +244,7 @@ fn the_no_slip_floor_holds_the_buoyant_layer_of_van_keken_1a() {
         toml::from_str("integrator = \"stokes\"\nh_factor = 2.0").unwrap();
     let physics: sphlab::physics::Physics =
         toml::from_str("gravity = [0.0, -10.0]\nrest_density = 1000.0\nviscosity = 0.1").unwrap();
-    let s = sphlab::setup::build(
+    let s = sphlab::setup::build::<2>(
         &scene,
         &method,
         &physics,
