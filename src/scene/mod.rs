@@ -21,6 +21,7 @@ use crate::sim::particles::Particles;
 use crate::sim::sedimentation::Sedimentation;
 pub use distribution::Distribution;
 use serde::{Deserialize, Serialize};
+pub use van_keken::two_layer_growth_rate;
 pub use walls::WallStyle;
 
 /// The sizing methods of [`SceneKind`] for a struct with the fields `n_particles`, `spacing`,

@@ -20,5 +20,6 @@ mod runs;
 mod scenes;
 mod stokes;
 mod sweeps;
+mod three_d;
 mod validation;
 mod validation_charts;
