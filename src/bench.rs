@@ -1,6 +1,6 @@
 //! `sphlab bench`: speed figures written to CSV, measured side by side in one process.
 //!
-//! Cases (the 2-D dam break of Martin & Moyce, column 1 m x 2 m in a 4 m tank):
+//! Cases (the dam break of Martin & Moyce, column 1 m x 2 m in a 4 m tank; 2-D unless named):
 //! - `wcsph`: Wendland C2 (h = 1.3 dx), continuity density with δ-SPH 0.1, Tait γ = 7,
 //!   Monaghan (1992) pressure and artificial viscosity α = 0.01, Adami walls, symplectic
 //!   position Verlet, CFL 0.2;
@@ -25,8 +25,19 @@
 //!   N, and as its accuracy `vrms0_error`, the first solve's vrms against linear theory's
 //!   1.853027e-4 (`analysis/van_keken_linear.py`).
 //!
-//! The `case` column names which of these a row belongs to: `scaling`, `search`, `recording`,
-//! `standard` or `stokes`; `sphlab bench --case NAME` (repeatable) runs only those.
+//! - `scaling_3d`: `wcsph` on the 3-D dam break (the column spanning a tank 0.5 m broad, with
+//!   walls at both ends) at 1e4, 1e5 and 1e6 fluid particles (1e3 and 1e4 with `--quick`), on
+//!   1 and 2 threads, beside the 2-D `scaling` rows.
+//!
+//! Columns beyond the rate: `ns_per_pair`, the time per particle-step over the mean neighbour
+//! count (the cost of one neighbour pair, comparable across dimensions: a 3-D support holds
+//! about 75 neighbours at `h = 1.3 dx`, a 2-D one 21), and, for the `scaling` cases,
+//! `bytes_per_particle`, the resident memory the case added (its particles, cell grid and
+//! buffers) over its particles, walls included.
+//!
+//! The `case` column names which of these a row belongs to: `scaling`, `scaling_3d`, `search`,
+//! `recording`, `standard` or `stokes`; `sphlab bench --case NAME` (repeatable) runs only
+//! those.
 //!
 //! Each case warms up, then times a fixed number of steps. Figures depend on the machine and
 //! its load: compare rows of one run, not across runs.

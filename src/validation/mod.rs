@@ -2,7 +2,10 @@
 //!
 //! Each case is an ordinary experiment definition in `experiments/validation/` with a
 //! `[validation]` table naming the case (the metric) and its quick form; its variants are the
-//! method families and its sweep over `scene.spacing` the resolutions. The runs go through the
+//! method families and its sweep over `scene.spacing` the resolutions. A case's 3-D form
+//! (`scene.dim = 3`) is a definition of its own named `<case>_3d`, measured by the same
+//! metrics (in 3-D: the front and column along the tank, over its breadth; pressures over the
+//! whole floor), with rows of that name in `validation.csv`. The runs go through the
 //! same runner and output layout as `sphlab run`; the metrics are then computed from each
 //! run's `diagnostics.csv` and written to `validation.csv`, one row per run, and to
 //! `<case>/comparison.csv` (simulated curves beside the reference points).
@@ -106,7 +109,7 @@ pub const VALUE_COLUMNS: [&str; 3] = ["vrms_peak", "t_peak", "growth_rate"];
 /// One row of `validation.csv`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
-    /// Case name.
+    /// Case name: the case (`hydrostatic`, ...), or `<case>_3d` for its 3-D form.
     pub case: String,
     /// Method family (the variant's name).
     pub method: String,
@@ -180,14 +183,16 @@ pub fn load(dir: &Path, only: &[String], quick: bool) -> Result<Vec<Loaded>, Def
                 "a validation case needs a [validation] table (case, quick)".into(),
             ));
         };
-        if full.header.name != section.case.name() {
+        let dim = full.runs.first().map_or(2, |r| r.config.scene.dim());
+        let label = match dim {
+            3 => format!("{}_3d", section.case.name()),
+            _ => section.case.name().to_string(),
+        };
+        if full.header.name != label {
             return Err(fail(
                 &file,
                 Some("name"),
-                format!(
-                    "a validation case is named after its case: `{}`",
-                    section.case.name()
-                ),
+                format!("a validation case is named after its case (in 3-D with `_3d`): `{label}`"),
             ));
         }
         if let Some(run) = full.runs.first() {
@@ -211,7 +216,7 @@ pub fn load(dir: &Path, only: &[String], quick: bool) -> Result<Vec<Loaded>, Def
                 "a validation case sweeps `scene.spacing` (its resolutions)".into(),
             ));
         }
-        if !only.is_empty() && !only.iter().any(|c| c == section.case.name()) {
+        if !only.is_empty() && !only.iter().any(|c| *c == label || c == section.case.name()) {
             continue;
         }
         let experiment = if quick {
@@ -246,7 +251,10 @@ pub fn load(dir: &Path, only: &[String], quick: bool) -> Result<Vec<Loaded>, Def
         });
     }
     for c in only {
-        if !cases.iter().any(|l| l.section.case.name() == c) {
+        if !cases
+            .iter()
+            .any(|l| l.section.case.name() == c || l.experiment.header.name == *c)
+        {
             let names: Vec<&str> = Case::ALL.iter().map(|c| c.name()).collect();
             return Err(fail(
                 dir,
@@ -275,7 +283,10 @@ pub fn run(cases: &[Loaded], opts: &Options, quick: bool) -> std::io::Result<Vec
                 .find(|s| s.id == outcome.id)
                 .expect("every outcome is of a run of the experiment");
             let diagnostics = root.join("runs").join(&spec.id).join("diagnostics.csv");
-            let (row, points) = evaluate(case.section.case, spec, outcome, &diagnostics, quick)?;
+            let (mut row, points) =
+                evaluate(case.section.case, spec, outcome, &diagnostics, quick)?;
+            // The case's own name: `<case>`, or `<case>_3d` for its 3-D form.
+            row.case.clone_from(&exp.header.name);
             for p in points {
                 comparison.push(vec![
                     row.run_id.clone(),

@@ -93,6 +93,39 @@ fn quick_bench_writes_every_case_with_the_machine_named() {
     for r in rows.iter().filter(|r| get(r, "case") != "stokes") {
         assert_eq!(get(r, "solver_unknowns"), "", "{r:?}");
     }
+    // 3-D rows beside the 2-D ones, with the cost of a neighbour pair and the memory per
+    // particle (no bounds: timings and memory depend on the machine).
+    assert_eq!(count("scaling_3d", "wcsph"), 4);
+    for r in &rows {
+        let dim = if get(r, "case") == "scaling_3d" {
+            "3"
+        } else {
+            "2"
+        };
+        assert_eq!(get(r, "dim"), dim, "{r:?}");
+        if get(r, "case").starts_with("scaling") {
+            let pair: f64 = get(r, "ns_per_pair").parse().expect("a cost per pair");
+            let neighbours: f64 = get(r, "mean_neighbours").parse().unwrap();
+            assert!(pair > 0.0 && neighbours > 0.0, "{r:?}");
+            let bytes: f64 = get(r, "bytes_per_particle").parse().expect("bytes");
+            assert!(bytes >= 0.0, "{r:?}");
+        }
+    }
+    let neighbours = |case: &str| -> f64 {
+        let of: Vec<f64> = rows
+            .iter()
+            .filter(|r| get(r, "case") == case && get(r, "method") == "wcsph")
+            .map(|r| get(r, "mean_neighbours").parse().unwrap())
+            .collect();
+        of.iter().sum::<f64>() / of.len() as f64
+    };
+    // A 3-D support at h = 1.3 dx holds about 3.5 times the neighbours of a 2-D one.
+    assert!(
+        neighbours("scaling_3d") > 2.5 * neighbours("scaling"),
+        "{} against {}",
+        neighbours("scaling_3d"),
+        neighbours("scaling")
+    );
 }
 
 #[test]

@@ -19,6 +19,15 @@ fn shipped() -> Vec<PathBuf> {
     files
 }
 
+/// Overrides for a quick run beyond the shorter run: the 3-D Stokes diapir solves for about
+/// 50 s a step at its 20 particles per height, so it runs at 8 (a second a step).
+fn coarser(file: &std::path::Path) -> &'static [&'static str] {
+    match file.file_name().and_then(|n| n.to_str()) {
+        Some("diapir_3d.toml") => &["--set", "scene.spacing=0.125"],
+        _ => &[],
+    }
+}
+
 #[test]
 fn every_shipped_experiment_runs_quick() {
     let out = std::env::temp_dir().join(format!("sphlab-experiments-{}", std::process::id()));
@@ -26,7 +35,9 @@ fn every_shipped_experiment_runs_quick() {
         let status = Command::new(env!("CARGO_BIN_EXE_sphlab"))
             .arg("run")
             .arg(&file)
-            .args(["--quick", "--set", "run.quick_steps=3", "--out"])
+            .args(["--quick", "--set", "run.quick_steps=3"])
+            .args(coarser(&file))
+            .arg("--out")
             .arg(&out)
             .output()
             .expect("sphlab runs");
