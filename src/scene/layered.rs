@@ -38,6 +38,7 @@ pub struct Layered {
     pub perturbation: f64,
     /// Periods of the perturbation across the breadth in 3-D; default 0 (the same at every
     /// `z`: the 2-D perturbation extruded).
+    #[serde(skip_serializing_if = "super::is_zero")]
     pub modes_z: u32,
     /// Lid on top of the heavy layer; default true.
     pub lid: bool,

@@ -124,9 +124,9 @@ pub fn is_2d(dim: &usize) -> bool {
     *dim == 2
 }
 
-/// The default dimension, 2.
-pub fn two() -> usize {
-    2
+/// `modes_z = 0`, the default: skipped when a configuration is written out.
+pub fn is_zero(modes: &u32) -> bool {
+    *modes == 0
 }
 
 /// How a builder fills its fluid regions, resolved from the sizing keys.

@@ -35,6 +35,7 @@ pub struct RayleighTaylor {
     pub amplitude: f64,
     /// Periods of the perturbation across the breadth in 3-D; default 0 (the 2-D interface
     /// extruded).
+    #[serde(skip_serializing_if = "super::is_zero")]
     pub modes_z: u32,
     /// Heavy over light density ratio; default 3 (Atwood number 0.5).
     pub density_ratio: f64,

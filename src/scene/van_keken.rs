@@ -45,6 +45,7 @@ pub struct VanKeken {
     /// Half-wavelengths of the perturbation across the breadth in 3-D; default 0 (the 2-D
     /// interface extruded). With `modes_z` above 0 the interface is
     /// `interface + amplitude cos(modes π x / width) cos(modes_z π z / breadth)`.
+    #[serde(skip_serializing_if = "super::is_zero")]
     pub modes_z: u32,
     /// Dense over buoyant density ratio; default 1.01 (1010 over 1000 kg/m^3).
     pub density_ratio: f64,
