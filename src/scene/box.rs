@@ -59,6 +59,10 @@ impl SceneKind for BoxScene {
         self.width
     }
 
+    fn container_size(&self) -> [f64; 2] {
+        [self.width, self.height]
+    }
+
     fn length(&self) -> f64 {
         self.width
     }

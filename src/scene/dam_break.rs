@@ -58,6 +58,10 @@ impl SceneKind for DamBreak {
         self.column_width
     }
 
+    fn container_size(&self) -> [f64; 2] {
+        [self.tank_width, self.tank_height]
+    }
+
     fn length(&self) -> f64 {
         self.column_width
     }

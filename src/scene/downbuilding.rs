@@ -140,6 +140,10 @@ impl SceneKind for Downbuilding {
         self.width
     }
 
+    fn container_size(&self) -> [f64; 2] {
+        [self.width, self.height]
+    }
+
     fn length(&self) -> f64 {
         self.salt
     }

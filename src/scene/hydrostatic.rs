@@ -65,6 +65,10 @@ impl SceneKind for Hydrostatic {
         self.width
     }
 
+    fn container_size(&self) -> [f64; 2] {
+        [self.width, self.height]
+    }
+
     fn length(&self) -> f64 {
         self.depth
     }

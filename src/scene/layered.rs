@@ -74,6 +74,10 @@ impl SceneKind for Layered {
         self.width
     }
 
+    fn container_size(&self) -> [f64; 2] {
+        [self.width, self.light_thickness + self.heavy_thickness]
+    }
+
     fn length(&self) -> f64 {
         self.width
     }

@@ -155,6 +155,9 @@ pub trait SceneKind {
     fn fluid_area(&self) -> f64 {
         self.fit_width() * self.fluid_height()
     }
+    /// Width and height of the container the particles live in (m), walls and headroom
+    /// excluded (in 3-D the breadth is [`SceneKind::breadth`]).
+    fn container_size(&self) -> [f64; 2];
     /// The extent along `z` in 3-D (m): `breadth`, by default the fluid's width.
     fn breadth(&self) -> f64 {
         self.sizing().breadth.unwrap_or(self.fit_width())
@@ -197,8 +200,8 @@ impl Scene {
         self.kind().sizing().dim
     }
 
-    /// The volume (area in 2-D) of the initial fluid.
-    fn fluid_volume(&self) -> f64 {
+    /// The volume (m^3; area in 2-D, m^2) of the initial fluid.
+    pub fn fluid_volume(&self) -> f64 {
         let k = self.kind();
         match self.dim() {
             3 => k.fluid_area() * k.breadth(),
@@ -273,6 +276,18 @@ impl Scene {
             (d, _) => return Err(format!("scene.dim must be 2 or 3, got {d}")),
         }
         self.kind().validate()
+    }
+
+    /// The container the particles live in (m), walls and headroom excluded: width and
+    /// height, and in 3-D the breadth; what sizes the wall layers and the neighbour grid
+    /// before the scene is built.
+    pub fn container_size(&self) -> Vec<f64> {
+        let k = self.kind();
+        let mut size = k.container_size().to_vec();
+        if self.dim() == 3 {
+            size.push(k.breadth());
+        }
+        size
     }
 
     /// Checks that the scene is large enough for a kernel of support radius `support` (m).

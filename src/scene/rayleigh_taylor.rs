@@ -70,6 +70,10 @@ impl SceneKind for RayleighTaylor {
         self.width
     }
 
+    fn container_size(&self) -> [f64; 2] {
+        [self.width, self.height]
+    }
+
     fn length(&self) -> f64 {
         self.width
     }

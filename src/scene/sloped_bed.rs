@@ -66,6 +66,13 @@ impl SceneKind for SlopedBed {
         self.column_width
     }
 
+    fn container_size(&self) -> [f64; 2] {
+        [
+            self.tank_width,
+            self.tank_height.max(self.slope * (self.tank_width - self.slope_start)),
+        ]
+    }
+
     fn length(&self) -> f64 {
         self.column_width
     }

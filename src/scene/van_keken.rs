@@ -92,6 +92,10 @@ impl SceneKind for VanKeken {
         self.width
     }
 
+    fn container_size(&self) -> [f64; 2] {
+        [self.width, if self.lid { self.height } else { 2.0 * self.height }]
+    }
+
     fn length(&self) -> f64 {
         self.height
     }
