@@ -136,7 +136,7 @@ pub const COLUMNS: &[Column<Row>] = &[
     text(
         "case",
         "",
-        "`scaling`, `search`, `recording`, `standard` or `stokes`",
+        "`scaling`, `scaling_3d`, `search`, `recording`, `standard` or `stokes`",
         |r| r.case.into(),
     ),
     fixed(

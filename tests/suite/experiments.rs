@@ -20,10 +20,11 @@ fn shipped() -> Vec<PathBuf> {
 }
 
 /// Overrides for a quick run beyond the shorter run: the 3-D Stokes diapir solves for about
-/// 50 s a step at its 20 particles per height, so it runs at 8 (a second a step).
+/// 50 s a step at its 20 particles per height, so it runs at 10 with h = dx (a kernel support
+/// across its 0.2 m buoyant layer, as the run's checks require; a second for its three runs).
 fn coarser(file: &std::path::Path) -> &'static [&'static str] {
     match file.file_name().and_then(|n| n.to_str()) {
-        Some("diapir_3d.toml") => &["--set", "scene.spacing=0.125"],
+        Some("diapir_3d.toml") => &["--set", "scene.spacing=0.1", "--set", "method.h_factor=1.0"],
         _ => &[],
     }
 }
