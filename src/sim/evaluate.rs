@@ -1,5 +1,5 @@
-//! The evaluation of (weakly compressible) SPH at the current positions and velocities: sort
-//! by cell, density by summation, pressure from the equation of state, wall state, then one
+//! The evaluation of (weakly compressible) SPH at the current positions and velocities: the
+//! neighbour lists (rebuilt when stale), density by summation, pressure from the equation of state, wall state, then one
 //! fused pair loop for accelerations and density rates.
 //!
 //! The evaluation is built once per simulation ([`build`]) as a [`Forces`] value whose type
@@ -13,10 +13,11 @@ use super::forces::density::{continuity, molteni_colagrossi2009, summation_pass}
 use super::forces::density::{Density, DensityMethod, DensityVisitor};
 use super::forces::pressure::{PressureForce, PressureVisitor, SphNeighbours};
 use super::forces::viscosity::{Inviscid, ViscosityVisitor, ViscousForce};
+use super::domain::Domain;
 use super::forces::{Fields, Pair, Resolve};
 use super::kernel::Kernel;
 use super::method::Method;
-use super::neighbours::CellGrid;
+use super::neighbours::{CellGrid, NeighbourList};
 use super::particles::Particles;
 use super::step::Params;
 use super::vector::Vector;
@@ -26,8 +27,10 @@ use rayon::prelude::*;
 /// The evaluation's buffers besides the particle state: the cell grid and per-particle
 /// values of the last evaluation. Allocated once, so a warm step allocates nothing.
 pub struct Work<const D: usize> {
-    /// The cell grid, sorted at the last evaluation.
+    /// The cell grid, for the interaction radius plus the lists' skin.
     pub grid: CellGrid<D>,
+    /// The neighbour lists, built from the grid.
+    pub list: NeighbourList<D>,
     /// Near-pressures of the report's Clavet force (and of Clavet's relaxation).
     pub near: Vec<f64>,
     /// Scratch values per particle (the extrapolated wall pressures).
@@ -41,9 +44,12 @@ pub struct Work<const D: usize> {
 }
 
 impl<const D: usize> Work<D> {
-    /// Buffers for `n` particles over `grid`.
-    pub fn new(grid: CellGrid<D>, n: usize) -> Self {
+    /// Buffers for `n` particles in `domain`, for interactions up to `radius` with neighbour
+    /// lists of skin `skin` (m).
+    pub fn new(domain: &Domain<D>, radius: f64, skin: f64, n: usize) -> Self {
+        let grid = CellGrid::new(domain, radius + skin);
         Work {
+            list: NeighbourList::new(&grid, radius, skin),
             grid,
             near: vec![0.0; n],
             scratch: vec![0.0; n],
@@ -206,9 +212,9 @@ where
     V: ViscousForce<D>,
 {
     fn evaluate(&self, particles: &mut Particles<D>, work: &mut Work<D>, par: &Params<D>) {
-        work.grid.sort(particles);
+        work.list.update(&mut work.grid, particles);
         let k = &self.kernel;
-        let grid = &work.grid;
+        let list = &work.list;
         let Particles {
             pos,
             vel,
@@ -222,7 +228,7 @@ where
         } = particles;
         let (pos, vel, mass, kind) = (&pos[..], &vel[..], &mass[..], &kind[..]);
         let sph = SphNeighbours {
-            grid,
+            list,
             pos,
             kind,
             mass,
@@ -303,7 +309,7 @@ where
                     // A dynamic boundary particle: its density rate only.
                     if dynamic_walls && continuity {
                         let mut n = 0u32;
-                        grid.for_each_neighbour(pos, i, |j, rij, r2| {
+                        list.for_each_neighbour(pos, i, |j, rij, r2| {
                             if j == i || r2 == 0.0 || !kind[j].is_fluid() && !walls_sph {
                                 return;
                             }
@@ -320,7 +326,7 @@ where
                 let mut a = g;
                 let mut d = 0.0;
                 let mut n = 0u32;
-                grid.for_each_neighbour(pos, i, |j, rij, r2| {
+                list.for_each_neighbour(pos, i, |j, rij, r2| {
                     if j == i || r2 == 0.0 {
                         return;
                     }

@@ -105,6 +105,12 @@ pub struct Method {
     /// Absolute smoothing length (m), as in the report's fixed-h set-up; default none.
     #[serde(default)]
     pub h: Option<f64>,
+    /// Skin of the neighbour lists, as a fraction of the kernel's support radius; default
+    /// 0.1. The lists hold the particles within the support plus the skin and are rebuilt
+    /// (with the particles sorted by cell) once a particle has moved half the skin; 0 rebuilds
+    /// them at every evaluation. Not used by the relaxation and creeping-flow integrators.
+    #[serde(default = "default_skin")]
+    pub neighbour_skin: f64,
     /// Density; default `continuity`.
     #[serde(default, deserialize_with = "tag_or_table")]
     pub density: Density,
@@ -144,6 +150,9 @@ fn default_kernel() -> KernelKind {
 fn default_h_factor() -> f64 {
     1.3
 }
+fn default_skin() -> f64 {
+    0.1
+}
 fn default_integrator() -> Integrator {
     Integrator::Symplectic
 }
@@ -154,6 +163,7 @@ impl Default for Method {
             kernel: default_kernel(),
             h_factor: default_h_factor(),
             h: None,
+            neighbour_skin: default_skin(),
             density: Density::default(),
             density_diffusion: None,
             eos: Eos::default(),
@@ -181,6 +191,12 @@ impl Method {
             if !(h > 0.0) {
                 return Err(format!("method.h must be > 0, got {h}"));
             }
+        }
+        if !(0.0..=1.0).contains(&self.neighbour_skin) {
+            return Err(format!(
+                "method.neighbour_skin must be in [0, 1] (a fraction of the support radius), got {}",
+                self.neighbour_skin
+            ));
         }
         match &self.eos {
             Eos::Tait { gamma, k } => {

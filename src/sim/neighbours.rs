@@ -11,6 +11,7 @@
 use super::domain::Domain;
 use super::particles::Particles;
 use super::vector::Vector;
+use rayon::prelude::*;
 
 /// Counting-sorted cell grid over a [`Domain`].
 #[derive(Clone, Debug)]
@@ -147,7 +148,9 @@ impl<const D: usize> CellGrid<D> {
         i: usize,
         mut f: F,
     ) {
-        self.for_each_around(pos, pos[i], self.keys[i] as usize, &mut f);
+        self.for_each_around(pos, pos[i], self.keys[i] as usize, &mut |j, rij, r2, _| {
+            f(j, rij, r2)
+        });
     }
 
     /// Calls `f(j, x - x_j, |x - x_j|^2)` for every particle `j` within the radius of the point
@@ -158,16 +161,37 @@ impl<const D: usize> CellGrid<D> {
         x: Vector<D>,
         mut f: F,
     ) {
-        self.for_each_around(pos, x, self.key_of(x) as usize, &mut f);
+        self.for_each_around(pos, x, self.key_of(x) as usize, &mut |j, rij, r2, _| {
+            f(j, rij, r2)
+        });
     }
 
+    /// The periodic image shift of image code `code` (see [`CellGrid::for_each_around`]):
+    /// per axis `k`, digit `(code / 3^k) % 3` is 0 (none), 1 (`+L_k`) or 2 (`-L_k`).
+    fn image_shift(&self, code: usize) -> Vector<D> {
+        let mut shift = Vector::<D>::ZERO;
+        let mut t = code;
+        for k in 0..D {
+            match t % 3 {
+                1 => shift[k] = self.period[k],
+                2 => shift[k] = -self.period[k],
+                _ => {}
+            }
+            t /= 3;
+        }
+        shift
+    }
+
+    /// Calls `f(j, r_ij, r_ij^2, code)` for every particle within the radius of `xi` in the
+    /// 3^D cells around cell `key`; `code` names the periodic image of `xi` the difference was
+    /// taken from (see [`CellGrid::image_shift`]).
     #[inline(always)]
-    fn for_each_around<F: FnMut(usize, Vector<D>, f64)>(
+    fn for_each_around<F: FnMut(usize, Vector<D>, f64, usize)>(
         &self,
         pos: &[Vector<D>],
         xi: Vector<D>,
         key: usize,
-        mut f: F,
+        f: &mut F,
     ) {
         let c: [usize; D] = std::array::from_fn(|k| (key / self.stride[k]) % self.dims[k]);
         let outer = 3usize.pow(D as u32 - 1);
@@ -175,6 +199,8 @@ impl<const D: usize> CellGrid<D> {
             let mut t = combo;
             let mut base = 0usize;
             let mut shift = Vector::<D>::ZERO;
+            let mut code = 0usize;
+            let mut digit = 3usize;
             for k in 1..D {
                 let mut ck = c[k] as isize + (t % 3) as isize - 1;
                 t /= 3;
@@ -184,43 +210,47 @@ impl<const D: usize> CellGrid<D> {
                     }
                     ck += self.dims[k] as isize;
                     shift[k] = self.period[k];
+                    code += digit;
                 } else if ck >= self.dims[k] as isize {
                     if !self.periodic[k] {
                         continue 'combos;
                     }
                     ck -= self.dims[k] as isize;
                     shift[k] = -self.period[k];
+                    code += 2 * digit;
                 }
                 base += ck as usize * self.stride[k];
+                digit *= 3;
             }
             let nx = self.dims[0];
             let cx = c[0];
             if self.periodic[0] {
                 let l = self.period[0];
                 let (mid_lo, mid_hi) = (cx.saturating_sub(1), (cx + 1).min(nx - 1));
-                self.scan(pos, xi + shift, base + mid_lo, base + mid_hi, &mut f);
+                self.scan(pos, xi + shift, base + mid_lo, base + mid_hi, code, f);
                 if cx == 0 {
                     let s = shift + Vector::axis(0, l);
-                    self.scan(pos, xi + s, base + nx - 1, base + nx - 1, &mut f);
+                    self.scan(pos, xi + s, base + nx - 1, base + nx - 1, code + 1, f);
                 } else if cx == nx - 1 {
                     let s = shift + Vector::axis(0, -l);
-                    self.scan(pos, xi + s, base, base, &mut f);
+                    self.scan(pos, xi + s, base, base, code + 2, f);
                 }
             } else {
                 let lo = cx.saturating_sub(1);
                 let hi = (cx + 1).min(nx - 1);
-                self.scan(pos, xi + shift, base + lo, base + hi, &mut f);
+                self.scan(pos, xi + shift, base + lo, base + hi, code, f);
             }
         }
     }
 
     #[inline(always)]
-    fn scan<F: FnMut(usize, Vector<D>, f64)>(
+    fn scan<F: FnMut(usize, Vector<D>, f64, usize)>(
         &self,
         pos: &[Vector<D>],
         xi: Vector<D>,
         first_cell: usize,
         last_cell: usize,
+        code: usize,
         f: &mut F,
     ) {
         let a = self.cell_start[first_cell] as usize;
@@ -229,9 +259,196 @@ impl<const D: usize> CellGrid<D> {
             let rij = xi - xj;
             let r2 = rij.norm2();
             if r2 < self.radius2 {
+                f(j, rij, r2, code);
+            }
+        }
+    }
+}
+
+/// Verlet neighbour lists (Verlet 1967): for every particle, the particles that were within
+/// the interaction radius plus a skin when the lists were built, in the order the cell grid
+/// found them. While no particle has moved more than half the skin since, every pair within
+/// the radius is in the lists, so the evaluations of several steps (and every pass of one)
+/// reuse them: the cell grid is sorted and scanned only when the lists are rebuilt. With a
+/// skin of zero they are rebuilt at every evaluation and give the cell grid's neighbours in
+/// its order, bit for bit.
+///
+/// Each entry packs the neighbour's index with the periodic image its difference is taken
+/// from, so `r_ij = (x_i + shift) - x_j` is computed exactly as the grid computes it.
+#[derive(Clone, Debug)]
+pub struct NeighbourList<const D: usize> {
+    radius2: f64,
+    rebuild2: f64,
+    skin: f64,
+    /// `start[i]..start[i + 1]` are particle `i`'s entries.
+    start: Vec<u32>,
+    entries: Vec<u32>,
+    counts: Vec<u32>,
+    /// Positions at the last build.
+    built_at: Vec<Vector<D>>,
+    shifts: Vec<Vector<D>>,
+    periodic: [bool; D],
+    period: Vector<D>,
+    /// Lists built so far.
+    pub builds: u64,
+}
+
+/// Bits of an entry that hold the image code (3^3 = 27 images fit in 5 bits).
+const CODE_BITS: u32 = 5;
+const INDEX_MASK: u32 = (1 << (32 - CODE_BITS)) - 1;
+
+impl<const D: usize> NeighbourList<D> {
+    /// Lists for interactions up to `radius` with a skin of `skin` (m); the grid must have
+    /// been made for `radius + skin`.
+    pub fn new(grid: &CellGrid<D>, radius: f64, skin: f64) -> Self {
+        NeighbourList {
+            radius2: radius * radius,
+            rebuild2: 0.25 * skin * skin,
+            skin,
+            start: Vec::new(),
+            entries: Vec::new(),
+            counts: Vec::new(),
+            built_at: Vec::new(),
+            shifts: (0..3usize.pow(D as u32)).map(|c| grid.image_shift(c)).collect(),
+            periodic: grid.periodic,
+            period: grid.period,
+            builds: 0,
+        }
+    }
+
+    /// The skin (m).
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// True when some particle has moved more than half the skin since the last build (or
+    /// the lists were never built, or the particle count changed).
+    pub fn stale(&self, pos: &[Vector<D>]) -> bool {
+        if self.built_at.len() != pos.len() || self.builds == 0 {
+            return true;
+        }
+        let limit = self.rebuild2;
+        pos.par_iter()
+            .zip(&self.built_at)
+            .with_min_len(super::MIN_CHUNK)
+            .any(|(&x, &x0)| self.nearest(x - x0).norm2() > limit)
+    }
+
+    /// The nearest image of a difference along the periodic axes.
+    #[inline]
+    fn nearest(&self, mut d: Vector<D>) -> Vector<D> {
+        for k in 0..D {
+            if self.periodic[k] {
+                let l = self.period[k];
+                if d[k] > 0.5 * l {
+                    d[k] -= l;
+                } else if d[k] < -0.5 * l {
+                    d[k] += l;
+                }
+            }
+        }
+        d
+    }
+
+    /// Rebuilds the lists when they are stale: sorts the particles by cell and records, for
+    /// each, the particles within the radius plus the skin. Returns true when it rebuilt.
+    pub fn update(&mut self, grid: &mut CellGrid<D>, particles: &mut Particles<D>) -> bool {
+        if !self.stale(&particles.pos) {
+            return false;
+        }
+        grid.sort(particles);
+        let pos = &particles.pos[..];
+        let n = pos.len();
+        assert!(n <= INDEX_MASK as usize, "too many particles for the neighbour lists");
+        self.counts.clear();
+        self.counts.resize(n, 0);
+        self.counts
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(super::MIN_CHUNK)
+            .for_each(|(i, c)| {
+                let mut k = 0u32;
+                grid.for_each_around(pos, pos[i], grid.keys[i] as usize, &mut |_, _, _, _| {
+                    k += 1
+                });
+                *c = k;
+            });
+        self.start.clear();
+        self.start.reserve(n + 1);
+        self.start.push(0);
+        let mut total = 0u32;
+        for &c in &self.counts {
+            total += c;
+            self.start.push(total);
+        }
+        self.entries.clear();
+        self.entries.resize(total as usize, 0);
+        fill(grid, pos, &self.start, 0, n, &mut self.entries);
+        self.built_at.clear();
+        self.built_at.extend_from_slice(pos);
+        self.builds += 1;
+        true
+    }
+
+    /// Calls `f(j, r_ij, r_ij^2)` for every particle `j` (including `i` itself) within the
+    /// radius of particle `i`, `r_ij = x_i - x_j` the nearest-image difference, in the order
+    /// of the lists. Valid after [`NeighbourList::update`] while no particle has moved more
+    /// than half the skin.
+    #[inline(always)]
+    pub fn for_each_neighbour<F: FnMut(usize, Vector<D>, f64)>(
+        &self,
+        pos: &[Vector<D>],
+        i: usize,
+        mut f: F,
+    ) {
+        let xi = pos[i];
+        let (a, b) = (self.start[i] as usize, self.start[i + 1] as usize);
+        for &e in &self.entries[a..b] {
+            let j = (e & INDEX_MASK) as usize;
+            let rij = (xi + self.shifts[(e >> (32 - CODE_BITS)) as usize]) - pos[j];
+            let r2 = rij.norm2();
+            if r2 < self.radius2 {
                 f(j, rij, r2);
             }
         }
+    }
+
+    /// Entries in all (pairs within the radius plus the skin at the last build, both ways).
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    /// True before the first build.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+}
+
+/// Writes the entries of particles `lo..hi` into `out` (which starts at `start[lo]`),
+/// splitting the range in two halves on separate workers down to a few hundred particles.
+fn fill<const D: usize>(
+    grid: &CellGrid<D>,
+    pos: &[Vector<D>],
+    start: &[u32],
+    lo: usize,
+    hi: usize,
+    out: &mut [u32],
+) {
+    if hi - lo > super::MIN_CHUNK {
+        let mid = lo + (hi - lo) / 2;
+        let (left, right) = out.split_at_mut((start[mid] - start[lo]) as usize);
+        rayon::join(
+            || fill(grid, pos, start, lo, mid, left),
+            || fill(grid, pos, start, mid, hi, right),
+        );
+        return;
+    }
+    let mut k = 0;
+    for i in lo..hi {
+        grid.for_each_around(pos, pos[i], grid.keys[i] as usize, &mut |j, _, _, code| {
+            out[k] = j as u32 | (code as u32) << (32 - CODE_BITS);
+            k += 1;
+        });
     }
 }
 

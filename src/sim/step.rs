@@ -8,7 +8,6 @@ use super::eos::EquationOfState;
 use super::evaluate::{self, Evaluate, Work};
 use super::integrate::time_step::Cfl;
 use super::method::{LennardJones, Method, TimeStep};
-use super::neighbours::CellGrid;
 use super::particles::Particles;
 use super::sedimentation::Sedimentation;
 use super::stability::{Failure, Limits, Monitor, Reason};
@@ -97,6 +96,12 @@ impl<const D: usize> Simulation<D> {
                 .map(|lj| lj.range().max(support))
                 .unwrap_or(support),
         };
+        // Neighbour lists with a skin for the schemes that step the SPH evaluation.
+        let skin = if method.integrator.evaluates() {
+            method.neighbour_skin * support
+        } else {
+            0.0
+        };
         let n = particles.len();
         let has_walls = particles.kind.iter().any(|k| !k.is_fluid());
         let forces = method
@@ -119,7 +124,7 @@ impl<const D: usize> Simulation<D> {
             time: 0.0,
             step: 0,
             dt: 0.0,
-            work: Work::new(CellGrid::new(&domain, radius), n),
+            work: Work::new(&domain, radius, skin, n),
             forces,
             stokes,
             solver_error: None,

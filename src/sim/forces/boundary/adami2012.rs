@@ -33,7 +33,7 @@ impl<const D: usize> WallMethod<D> for Adami2012 {
                     return;
                 }
                 let (mut sw, mut spw, mut srw) = (0.0, 0.0, Vector::<D>::ZERO);
-                sph.grid.for_each_neighbour(sph.pos, wall, |f, r_wf, r2| {
+                sph.list.for_each_neighbour(sph.pos, wall, |f, r_wf, r2| {
                     if sph.kind[f].is_fluid() {
                         let wk = k.w(r2.sqrt());
                         sw += wk;

@@ -41,7 +41,7 @@ pub fn summation_pass<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
                 return;
             }
             let mut s = 0.0;
-            sph.grid.for_each_neighbour(sph.pos, i, |j, _, r2| {
+            sph.list.for_each_neighbour(sph.pos, i, |j, _, r2| {
                 if sph.counts(j) {
                     s += M::term(sph.mass[j], k.w(r2.sqrt()));
                 }

@@ -52,7 +52,7 @@ impl<const D: usize> PressureForce<D> for Clavet2005 {
             .for_each(|(i, near)| {
                 let mut s = 0.0;
                 if sph.kind[i].is_fluid() {
-                    sph.grid.for_each_neighbour(sph.pos, i, |j, _, r2| {
+                    sph.list.for_each_neighbour(sph.pos, i, |j, _, r2| {
                         if sph.counts(j) {
                             let w = k.w(r2.sqrt());
                             s += w * w;

@@ -3,7 +3,7 @@
 
 use super::{method_family, Check, Fields, Pair, Resolve};
 use crate::sim::kernel::Kernel;
-use crate::sim::neighbours::CellGrid;
+use crate::sim::neighbours::NeighbourList;
 use crate::sim::particles::Kind;
 use crate::sim::vector::Vector;
 
@@ -32,13 +32,13 @@ pub trait PressureForce<const D: usize>: Check + Send + Sync + 'static {
     fn accel(ready: &Self::Ready, own: &Self::Own, f: &Fields<D>, pair: &Pair<D>) -> Vector<D>;
 }
 
-/// The neighbourhoods a pass before the pair loop sums over: the cell grid, positions, kinds
+/// The neighbourhoods a pass before the pair loop sums over: the neighbour lists, positions, kinds
 /// and masses, and whether wall particles take part in SPH sums (generalised or dynamic walls)
 /// or only push (Lennard-Jones walls).
 #[derive(Clone, Copy)]
 pub struct SphNeighbours<'a, const D: usize> {
-    /// The grid, sorted at the current positions.
-    pub grid: &'a CellGrid<D>,
+    /// The neighbour lists, valid at the current positions.
+    pub list: &'a NeighbourList<D>,
     /// Positions.
     pub pos: &'a [Vector<D>],
     /// Kinds.
