@@ -8,12 +8,12 @@
 //! density rate, the density diffusion and the kind of walls are loop-invariant flags of the
 //! evaluation; the summation pass and the wall state are chosen once per evaluation.
 
+use super::domain::Domain;
 use super::forces::boundary::{Boundary, BoundaryVisitor, WallMethod, WallState};
 use super::forces::density::{continuity, molteni_colagrossi2009, summation_pass};
 use super::forces::density::{Density, DensityMethod, DensityVisitor};
 use super::forces::pressure::{PressureForce, PressureVisitor, SphNeighbours};
 use super::forces::viscosity::{Inviscid, ViscosityVisitor, ViscousForce};
-use super::domain::Domain;
 use super::forces::{Fields, Pair, Resolve};
 use super::kernel::Kernel;
 use super::method::Method;

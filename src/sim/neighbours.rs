@@ -274,7 +274,10 @@ impl<const D: usize> CellGrid<D> {
 /// its order, bit for bit.
 ///
 /// Each entry packs the neighbour's index with the periodic image its difference is taken
-/// from, so `r_ij = (x_i + shift) - x_j` is computed exactly as the grid computes it.
+/// from, so `r_ij = (x_i + shift) - x_j` is computed exactly as the grid computes it; a
+/// difference longer than half a period (one of the two was wrapped across a periodic side
+/// since the build) is brought back to the nearest image. The lists index the particles in
+/// the order of their build: only [`NeighbourList::update`] may reorder them.
 #[derive(Clone, Debug)]
 pub struct NeighbourList<const D: usize> {
     radius2: f64,
@@ -288,6 +291,7 @@ pub struct NeighbourList<const D: usize> {
     built_at: Vec<Vector<D>>,
     shifts: Vec<Vector<D>>,
     periodic: [bool; D],
+    any_periodic: bool,
     period: Vector<D>,
     /// Lists built so far.
     pub builds: u64,
@@ -309,8 +313,11 @@ impl<const D: usize> NeighbourList<D> {
             entries: Vec::new(),
             counts: Vec::new(),
             built_at: Vec::new(),
-            shifts: (0..3usize.pow(D as u32)).map(|c| grid.image_shift(c)).collect(),
+            shifts: (0..3usize.pow(D as u32))
+                .map(|c| grid.image_shift(c))
+                .collect(),
             periodic: grid.periodic,
+            any_periodic: grid.periodic.iter().any(|&p| p),
             period: grid.period,
             builds: 0,
         }
@@ -334,16 +341,16 @@ impl<const D: usize> NeighbourList<D> {
             .any(|(&x, &x0)| self.nearest(x - x0).norm2() > limit)
     }
 
-    /// The nearest image of a difference along the periodic axes.
+    /// The nearest image of a difference along the periodic axes: a component longer than
+    /// half its period loses the nearest whole number of periods (two when both particles
+    /// of a pair were wrapped across opposite sides since the build).
     #[inline]
     fn nearest(&self, mut d: Vector<D>) -> Vector<D> {
         for k in 0..D {
             if self.periodic[k] {
                 let l = self.period[k];
-                if d[k] > 0.5 * l {
-                    d[k] -= l;
-                } else if d[k] < -0.5 * l {
-                    d[k] += l;
+                if d[k].abs() > 0.5 * l {
+                    d[k] -= l * (d[k] / l).round();
                 }
             }
         }
@@ -359,7 +366,10 @@ impl<const D: usize> NeighbourList<D> {
         grid.sort(particles);
         let pos = &particles.pos[..];
         let n = pos.len();
-        assert!(n <= INDEX_MASK as usize, "too many particles for the neighbour lists");
+        assert!(
+            n <= INDEX_MASK as usize,
+            "too many particles for the neighbour lists"
+        );
         self.counts.clear();
         self.counts.resize(n, 0);
         self.counts
@@ -368,9 +378,7 @@ impl<const D: usize> NeighbourList<D> {
             .with_min_len(super::MIN_CHUNK)
             .for_each(|(i, c)| {
                 let mut k = 0u32;
-                grid.for_each_around(pos, pos[i], grid.keys[i] as usize, &mut |_, _, _, _| {
-                    k += 1
-                });
+                grid.for_each_around(pos, pos[i], grid.keys[i] as usize, &mut |_, _, _, _| k += 1);
                 *c = k;
             });
         self.start.clear();
@@ -405,7 +413,11 @@ impl<const D: usize> NeighbourList<D> {
         let (a, b) = (self.start[i] as usize, self.start[i + 1] as usize);
         for &e in &self.entries[a..b] {
             let j = (e & INDEX_MASK) as usize;
-            let rij = (xi + self.shifts[(e >> (32 - CODE_BITS)) as usize]) - pos[j];
+            let mut rij = (xi + self.shifts[(e >> (32 - CODE_BITS)) as usize]) - pos[j];
+            if self.any_periodic {
+                // `i` or `j` may have been wrapped across a periodic side since the build.
+                rij = self.nearest(rij);
+            }
             let r2 = rij.norm2();
             if r2 < self.radius2 {
                 f(j, rij, r2);

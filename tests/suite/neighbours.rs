@@ -1,12 +1,15 @@
 //! The cell grid against the all-pairs oracle: for random clouds (several seeds), particles
 //! exactly on cell edges and in the domain corners, non-periodic, periodic in x and periodic
 //! in every axis, in 2-D and in 3-D, [`CellGrid::for_each_neighbour`] must report exactly the
-//! neighbour set of [`all_pairs`], each neighbour once, with the nearest-image `r_ij`.
+//! neighbour set of [`all_pairs`], each neighbour once, with the nearest-image `r_ij`. The
+//! Verlet lists built from the grid must do the same after every particle has moved (and
+//! been wrapped across the periodic sides) by up to half their skin, and call themselves
+//! stale once one particle moves further.
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use sphlab::sim::domain::Domain;
-use sphlab::sim::neighbours::{all_pairs, CellGrid};
+use sphlab::sim::neighbours::{all_pairs, CellGrid, NeighbourList};
 use sphlab::sim::particles::{Kind, Particles};
 use sphlab::sim::vector::Vector;
 
@@ -269,4 +272,83 @@ fn cell_grid_sort_is_stable_and_repeatable() {
     let mut other = CellGrid::new(&domain, 0.2);
     other.sort(&mut b);
     assert_eq!(b.id, once, "two grids sort the same particles differently");
+}
+
+/// Builds Verlet lists with skin `skin` on the points `pts`, moves every particle by a random
+/// displacement of up to 0.49 skins (wrapped into the domain), and checks the lists against
+/// the oracle at the moved positions; then moves one particle by 0.51 skins and checks that
+/// the lists are stale.
+fn check_lists<const D: usize>(
+    domain: &Domain<D>,
+    radius: f64,
+    skin: f64,
+    pts: &[Vector<D>],
+    seed: u64,
+    label: &str,
+) {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    let mut particles = Particles::<D>::default();
+    for &x in pts {
+        particles.push(domain.wrap(x), 1.0, 1.0, Kind::fluid(0));
+    }
+    let mut grid = CellGrid::new(domain, radius + skin);
+    let mut lists = NeighbourList::new(&grid, radius, skin);
+    assert!(
+        lists.update(&mut grid, &mut particles),
+        "{label}: first update builds"
+    );
+    let built = particles.pos.clone();
+    for x in particles.pos.iter_mut() {
+        let dir = Vector::<D>(std::array::from_fn(|_| rng.random_range(-1.0..1.0)));
+        let len = rng.random_range(0.0..0.49 * skin);
+        *x = domain.wrap(*x + dir * (len / dir.norm().max(1e-12)));
+    }
+    assert!(
+        !lists.update(&mut grid, &mut particles),
+        "{label}: moves under half the skin keep the lists"
+    );
+    let moved: Vec<Vector<D>> = particles.pos.clone();
+    let oracle = all_pairs(&moved, domain, radius);
+    for (i, want) in oracle.iter().enumerate() {
+        let mut found = Vec::new();
+        lists.for_each_neighbour(&particles.pos, i, |j, rij, r2| {
+            let exact = domain.delta(moved[i], moved[j]);
+            assert!(
+                (rij - exact).norm() <= 1e-12 * (1.0 + exact.norm()),
+                "{label}: r_ij of {i}-{j} is {rij:?}, nearest image {exact:?}"
+            );
+            assert!(
+                (r2 - rij.norm2()).abs() <= 1e-12 * (1.0 + r2),
+                "{label}: r2 of {i}-{j}"
+            );
+            found.push(j);
+        });
+        found.sort_unstable();
+        assert_eq!(&found, want, "{label}: particle {i} at {:?}", moved[i]);
+    }
+    particles.pos[0] = domain.wrap(built[0] + Vector::axis(D - 1, 0.51 * skin));
+    assert!(
+        lists.stale(&particles.pos),
+        "{label}: a move over half the skin makes the lists stale"
+    );
+}
+
+#[test]
+fn verlet_lists_match_all_pairs_after_moves_within_half_the_skin() {
+    for periodic in PERIODIC_2D {
+        let domain = domain_2d(periodic);
+        for seed in 0..3 {
+            let pts = cloud(&domain, 0.2, 400, 100 + seed);
+            let label = format!("2-D lists periodic {periodic:?} seed {seed}");
+            check_lists(&domain, 0.2, 0.04, &pts, seed, &label);
+        }
+    }
+    for periodic in PERIODIC_3D {
+        let domain = domain_3d(periodic);
+        for seed in 0..2 {
+            let pts = cloud(&domain, 0.11, 500, 200 + seed);
+            let label = format!("3-D lists periodic {periodic:?} seed {seed}");
+            check_lists(&domain, 0.11, 0.02, &pts, seed, &label);
+        }
+    }
 }
