@@ -186,8 +186,10 @@ pub const COLUMNS: &[Column<Row>] = &[
         "`ns_per_particle_step / mean_neighbours`, the cost of one neighbour pair (comparable \
          across dimensions); empty for the stokes case",
         2,
-        |r| (r.mean_neighbours > 0.0 && r.stokes.is_none())
-            .then(|| 1e9 / r.rate() / r.mean_neighbours),
+        |r| {
+            (r.mean_neighbours > 0.0 && r.stokes.is_none())
+                .then(|| 1e9 / r.rate() / r.mean_neighbours)
+        },
     )),
     fixed(
         "bytes_per_particle",
