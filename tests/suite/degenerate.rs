@@ -217,7 +217,22 @@ fn bases() -> Vec<(String, String)> {
         let config = &exp.runs[0].config;
         let mut table = Value::try_from(config).expect("a configuration serialises");
         let mut chosen = None;
-        for n in [300, 600, 1200, 2400] {
+        // A coarse 3-D Stokes box holds a kernel support across its thin layer only with
+        // h = dx (diapir_3d), so the last tries halve h.
+        for (n, h_factor) in [
+            (300, None),
+            (600, None),
+            (1200, None),
+            (2400, None),
+            (2400, Some(1.0)),
+        ] {
+            if let Some(h) = h_factor {
+                let method = table
+                    .get_mut("method")
+                    .and_then(Value::as_table_mut)
+                    .expect("a method table");
+                method.insert("h_factor".into(), Value::Float(h));
+            }
             let scene = table
                 .get_mut("scene")
                 .and_then(Value::as_table_mut)
