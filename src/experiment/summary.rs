@@ -91,6 +91,10 @@ pub struct Summary {
     pub time_to_lid: Option<f64>,
     /// Atwood number of the two fluids.
     pub atwood: Option<f64>,
+    /// Creeping flow: the initial growth rate `d ln vrms / dt` (1/s).
+    pub vrms_growth_rate: Option<f64>,
+    /// The linear theory's growth rate of the scene's interface mode (1/s).
+    pub linear_growth_rate: Option<f64>,
 }
 
 impl Summary {
@@ -115,6 +119,8 @@ impl Summary {
             growth_rate: None,
             time_to_lid: None,
             atwood: None,
+            vrms_growth_rate: None,
+            linear_growth_rate: None,
         }
     }
 
@@ -256,6 +262,24 @@ pub const COLUMNS: &[Column<Summary>] = &[
         "fraction",
         "downbuilding: `buried_fraction` of the last diagnostics row",
         |s| s.last.as_ref()?.buried_fraction,
+    ),
+    number(
+        "vrms_growth_rate",
+        "1/s",
+        "`integrator = \"stokes\"`: the initial growth rate `d ln vrms / dt` at t = 0, the \
+         linear coefficient of a least-squares quadratic through `ln vrms` over the rows until \
+         vrms first exceeds twice its initial value (the linear phase), or all rows; empty \
+         with fewer than 4 rows",
+        |s| s.vrms_growth_rate,
+    ),
+    number(
+        "linear_growth_rate",
+        "1/s",
+        "van_keken with a lid: the growth rate of its interface mode by the two-layer linear \
+         theory (no-slip floor and lid, `k = π sqrt((modes/width)² + (modes_z/breadth)²)`, the \
+         second term in 3-D; `analysis/van_keken_linear.py`, `src/scene/van_keken.rs`), in \
+         the run's units: times `Δρ g height / η_dense`",
+        |s| s.linear_growth_rate,
     ),
 ];
 

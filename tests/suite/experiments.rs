@@ -19,6 +19,16 @@ fn shipped() -> Vec<PathBuf> {
     files
 }
 
+/// Overrides for a quick run beyond the shorter run: the 3-D Stokes diapir solves for about
+/// 50 s a step at its 20 particles per height, so it runs at 10 with h = dx (a kernel support
+/// across its 0.2 m buoyant layer, as the run's checks require; a second for its three runs).
+fn coarser(file: &std::path::Path) -> &'static [&'static str] {
+    match file.file_name().and_then(|n| n.to_str()) {
+        Some("diapir_3d.toml") => &["--set", "scene.spacing=0.1", "--set", "method.h_factor=1.0"],
+        _ => &[],
+    }
+}
+
 #[test]
 fn every_shipped_experiment_runs_quick() {
     let out = std::env::temp_dir().join(format!("sphlab-experiments-{}", std::process::id()));
@@ -26,7 +36,9 @@ fn every_shipped_experiment_runs_quick() {
         let status = Command::new(env!("CARGO_BIN_EXE_sphlab"))
             .arg("run")
             .arg(&file)
-            .args(["--quick", "--set", "run.quick_steps=3", "--out"])
+            .args(["--quick", "--set", "run.quick_steps=3"])
+            .args(coarser(&file))
+            .arg("--out")
             .arg(&out)
             .output()
             .expect("sphlab runs");

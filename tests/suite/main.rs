@@ -26,5 +26,6 @@ mod shards;
 mod slurm;
 mod stokes;
 mod sweeps;
+mod three_d;
 mod validation;
 mod validation_charts;
