@@ -11,7 +11,7 @@
 //! contracts`).
 
 use crate::output::csv::{clock, number, Column};
-use crate::scene::Probe;
+use crate::scene::{Probe, TaylorGreen};
 use crate::sim::step::Simulation;
 
 /// One row of diagnostics.
@@ -77,6 +77,8 @@ pub struct Diagnostics {
     pub buried_fraction: Option<f64>,
     /// Mean height of the fluid's top surface (m).
     pub surface_height: Option<f64>,
+    /// Relative L2 error of the velocity against the analytical Taylor-Green field.
+    pub velocity_l2_error: Option<f64>,
 }
 
 impl Diagnostics {
@@ -287,6 +289,14 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
          their column (1 when a continuous cover buries all the salt)",
         |d| d.buried_fraction,
     ),
+    number(
+        "velocity_l2_error",
+        "relative",
+        "taylor_green: `sqrt(Σ V |v - v_a|² / Σ V |v_a|²)`, `V = m/ρ`, against the analytical \
+         field `v_a = U e^(-2νk²t) (-cos kx sin ky, sin kx cos ky)`, `k = 2π/L` (Taylor & \
+         Green 1937)",
+        |d| d.velocity_l2_error,
+    ),
 ];
 
 /// Measures the state of `sim`.
@@ -358,6 +368,19 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
             }
             d.front = Some(front);
             d.column_height = Some(column);
+        }
+        Probe::TaylorGreen { length, velocity } => {
+            let nu = sim.params.viscosity[0];
+            let (mut err, mut norm) = (0.0, 0.0);
+            for i in 0..p.len() {
+                if p.kind[i].is_fluid() {
+                    let exact = TaylorGreen::velocity_at(length, velocity, nu, p.pos[i], sim.time);
+                    let vi = p.mass[i] / p.rho[i];
+                    err += vi * (p.vel[i] - exact).norm2();
+                    norm += vi * exact.norm2();
+                }
+            }
+            d.velocity_l2_error = (norm > 0.0).then(|| (err / norm).sqrt());
         }
         Probe::Hydrostatic { depth } => {
             let dx = sim.params.spacing;

@@ -149,7 +149,7 @@ struct ValidateArgs {
     /// Output root: each case's runs under DIR/<case>, and DIR/validation.csv.
     #[arg(long, default_value = "runs/validation")]
     out: PathBuf,
-    /// Run only this case (hydrostatic, dam_break, rayleigh_taylor, conservation, van_keken); repeatable.
+    /// Run only this case (hydrostatic, dam_break, rayleigh_taylor, conservation, van_keken, taylor_green); repeatable.
     #[arg(long = "case", value_name = "NAME")]
     cases: Vec<String>,
     /// Folder of the case definitions.

@@ -20,6 +20,16 @@ pub struct Setup {
     pub n_fluid: usize,
 }
 
+/// The reference sound speed c0 (m/s): `physics.sound_speed`, or `sound_speed_factor` times
+/// the scene's reference speed (the free-fall speed `sqrt(2 g H)` unless the scene knows
+/// better, [`crate::scene::SceneKind::sound_reference`]).
+pub fn sound_speed(scene: &Scene, physics: &Physics) -> f64 {
+    let g = crate::scene::scales::gravity(physics);
+    physics
+        .sound_speed
+        .unwrap_or(physics.sound_speed_factor * scene.kind().sound_reference(g).max(1e-12))
+}
+
 /// Builds the simulation. Inputs are assumed validated.
 pub fn build(
     scene: &Scene,
@@ -34,9 +44,7 @@ pub fn build(
     let gravity = Vector([physics.gravity[0], physics.gravity[1]]);
     let g = gravity.norm();
     let fluid_height = scene.fluid_height();
-    let c0 = physics
-        .sound_speed
-        .unwrap_or(physics.sound_speed_factor * (2.0 * g * fluid_height).sqrt().max(1e-12));
+    let c0 = sound_speed(scene, physics);
     let eos = EquationOfState::new(&method.eos, c0);
     let walls = match method.boundary {
         Boundary::Liu2003 { .. } => WallStyle {

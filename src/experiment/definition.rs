@@ -209,6 +209,7 @@ impl RunConfig {
         self.scene
             .check_support(self.method.kernel.support_factor() * h)?;
         self.scene.check_method(&self.method)?;
+        self.scene.check_physics(&self.physics)?;
         let stokes = self.method.integrator == crate::sim::method::Integrator::Stokes;
         if stokes && !(self.physics.viscosity > 0.0) {
             return Err(format!(
@@ -264,16 +265,19 @@ pub enum Case {
     Conservation,
     /// Stokes-regime Rayleigh-Taylor against van Keken et al. (1997).
     VanKeken,
+    /// The decaying Taylor-Green vortex against its analytical solution.
+    TaylorGreen,
 }
 
 impl Case {
     /// Every case.
-    pub const ALL: [Case; 5] = [
+    pub const ALL: [Case; 6] = [
         Case::Hydrostatic,
         Case::DamBreak,
         Case::RayleighTaylor,
         Case::Conservation,
         Case::VanKeken,
+        Case::TaylorGreen,
     ];
 
     /// The case name (`validation.csv`'s `case` column, `--case`).
@@ -284,6 +288,7 @@ impl Case {
             Case::RayleighTaylor => "rayleigh_taylor",
             Case::Conservation => "conservation",
             Case::VanKeken => "van_keken",
+            Case::TaylorGreen => "taylor_green",
         }
     }
 }
@@ -292,8 +297,8 @@ impl Case {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Section {
-    /// The case: `hydrostatic`, `dam_break`, `rayleigh_taylor`, `conservation` or
-    /// `van_keken`.
+    /// The case: `hydrostatic`, `dam_break`, `rayleigh_taylor`, `conservation`,
+    /// `van_keken` or `taylor_green`.
     pub case: Case,
     /// What `--quick` runs instead of the full sweep.
     pub quick: Quick,

@@ -257,7 +257,7 @@ fn kind_styles(n_kinds: usize) -> Vec<rr::KindStyle> {
 }
 
 /// Diagnostics logged to the recording as time series.
-const LOGGED: [&str; 8] = [
+const LOGGED: [&str; 9] = [
     "mean_density_error",
     "kinetic_energy",
     "max_speed",
@@ -266,6 +266,7 @@ const LOGGED: [&str; 8] = [
     "interface_max",
     "front",
     "bottom_pressure_error",
+    "velocity_l2_error",
 ];
 
 fn simulate(
@@ -440,6 +441,7 @@ fn applies(name: &str, probe: &Probe) -> bool {
         }
         "front" => matches!(probe, Probe::DamBreak { .. }),
         "bottom_pressure_error" => matches!(probe, Probe::Hydrostatic { .. }),
+        "velocity_l2_error" => matches!(probe, Probe::TaylorGreen { .. }),
         _ => true,
     }
 }

@@ -4,8 +4,9 @@
 use super::stokes_box::StokesBox;
 use super::{
     check_stokes, distribution, fits, positive, Built, Context, Distribution, Fill, Probe,
-    SceneKind,
+    Scales, SceneKind,
 };
+use crate::physics::Physics;
 use crate::sim::method::Method;
 use crate::sim::sedimentation::Sedimentation;
 use rand::Rng;
@@ -116,6 +117,19 @@ impl SceneKind for Downbuilding {
 
     fn check_method(&self, method: &Method) -> Result<(), String> {
         check_stokes("downbuilding", method, true)
+    }
+
+    /// Buoyancy of the salt under its cover, at the noise's shortest wavelength
+    /// `2 width / modes`; the thinner of salt and cover is the smallest length.
+    fn scales(&self, physics: &Physics) -> Scales {
+        let (salt, cover) = (self.salt, self.overburden);
+        Scales::buoyant(
+            physics,
+            (salt, salt + cover),
+            (2.0 * self.width / self.modes as f64, salt),
+            self.density_ratio,
+            (salt.min(cover), "the thinner of the salt and its cover"),
+        )
     }
 
     fn probe(&self, dx: f64) -> Probe {

@@ -1,7 +1,8 @@
 //! `layered`: two fluids in a box under a lid, the report's diapir set-up (figs. 3.10-3.11).
 
 use super::assembly::{self, two_layer_pressure, Region, Tank};
-use super::{positive, Built, Context, Distribution, Fill, Probe, SceneKind};
+use super::{positive, Built, Context, Distribution, Fill, Probe, Scales, SceneKind};
+use crate::physics::Physics;
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -71,6 +72,19 @@ impl SceneKind for Layered {
             ("heavy_thickness", self.heavy_thickness),
             ("density_ratio", self.density_ratio),
         ])
+    }
+
+    /// Buoyancy over the box's width, the light layer buoyant; the thinner layer is the
+    /// smallest length.
+    fn scales(&self, physics: &Physics) -> Scales {
+        let (light, heavy) = (self.light_thickness, self.heavy_thickness);
+        Scales::buoyant(
+            physics,
+            (self.width, light + heavy),
+            (self.width, light),
+            self.density_ratio,
+            (light.min(heavy), "the thinner layer"),
+        )
     }
 
     fn probe(&self, dx: f64) -> Probe {

@@ -11,15 +11,18 @@
 
 pub mod assembly;
 pub mod distribution;
+pub mod scales;
 pub mod stokes_box;
 pub mod walls;
 
+use crate::physics::Physics;
 use crate::sim::domain::{Domain, Mirror, Walls};
 use crate::sim::eos::EquationOfState;
 use crate::sim::method::Method;
 use crate::sim::particles::Particles;
 use crate::sim::sedimentation::Sedimentation;
 pub use distribution::Distribution;
+pub use scales::Scales;
 use serde::{Deserialize, Serialize};
 pub use walls::WallStyle;
 
@@ -99,6 +102,7 @@ scenes! {
     RayleighTaylor => rayleigh_taylor::RayleighTaylor = "rayleigh_taylor",
     VanKeken => van_keken::VanKeken = "van_keken",
     Downbuilding => downbuilding::Downbuilding = "downbuilding",
+    TaylorGreen => taylor_green::TaylorGreen = "taylor_green",
 }
 
 /// The sizing keys every scene takes: `n_particles`, `spacing`, `distribution`.
@@ -150,6 +154,27 @@ pub trait SceneKind {
     /// Checks that `method` can model the scene; the message names the keys.
     fn check_method(&self, _method: &Method) -> Result<(), String> {
         Ok(())
+    }
+    /// Checks that the scene can take `physics`; the message names the key.
+    fn check_physics(&self, _physics: &Physics) -> Result<(), String> {
+        Ok(())
+    }
+    /// The speed (m/s) the default sound speed is `physics.sound_speed_factor` times: the
+    /// free-fall speed `sqrt(2 g H)` over the fluid height, unless the scene knows its flow's.
+    fn sound_reference(&self, g: f64) -> f64 {
+        (2.0 * g * self.fluid_height()).sqrt()
+    }
+    /// The scales of the scene's flow (length, expected speed, depth, the smallest length it
+    /// asks about), for the regime check: by default a flow falling under gravity over the
+    /// fluid height, whose smallest length is the fluid's width or height.
+    fn scales(&self, physics: &Physics) -> Scales {
+        let (w, h) = (self.fit_width(), self.fluid_height());
+        Scales::free_fall(
+            physics,
+            self.length(),
+            h,
+            (w.min(h), "the fluid's width or depth"),
+        )
     }
     /// The scene-specific diagnostics at spacing `dx`.
     fn probe(&self, dx: f64) -> Probe;
@@ -215,6 +240,16 @@ impl Scene {
     /// Checks that `method` can model the scene.
     pub fn check_method(&self, method: &Method) -> Result<(), String> {
         self.kind().check_method(method)
+    }
+
+    /// Checks that the scene can take `physics`.
+    pub fn check_physics(&self, physics: &Physics) -> Result<(), String> {
+        self.kind().check_physics(physics)
+    }
+
+    /// The scales of the scene's flow, for the regime check.
+    pub fn scales(&self, physics: &Physics) -> Scales {
+        self.kind().scales(physics)
     }
 
     /// Builds the particles. `ctx.walls` must already reflect the method's support radius.
@@ -331,6 +366,14 @@ pub enum Probe {
     Hydrostatic {
         /// Water depth (m).
         depth: f64,
+    },
+    /// Taylor-Green vortex of period `length` (m) and amplitude `velocity` (m/s): the velocity
+    /// against the decaying analytical field.
+    TaylorGreen {
+        /// Side of the periodic square (m).
+        length: f64,
+        /// Velocity amplitude at `t = 0` (m/s).
+        velocity: f64,
     },
 }
 

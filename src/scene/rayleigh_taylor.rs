@@ -1,7 +1,8 @@
 //! `rayleigh_taylor`: heavy fluid over light in a periodic box (He et al. 1999).
 
 use super::assembly::{self, two_layer_pressure, Region, Tank};
-use super::{fits, positive, Built, Context, Distribution, Fill, Probe, SceneKind};
+use super::{fits, positive, Built, Context, Distribution, Fill, Probe, Scales, SceneKind};
+use crate::physics::Physics;
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -81,6 +82,19 @@ impl SceneKind for RayleighTaylor {
             ));
         }
         Ok(())
+    }
+
+    /// Buoyancy at the period's wavelength, the light layer below the interface; the thinner
+    /// layer is the smallest length.
+    fn scales(&self, physics: &Physics) -> Scales {
+        let (below, above) = (self.interface, self.height - self.interface);
+        Scales::buoyant(
+            physics,
+            (self.width, self.height),
+            (self.width, below),
+            self.density_ratio,
+            (below.min(above), "the thinner layer"),
+        )
     }
 
     fn probe(&self, dx: f64) -> Probe {

@@ -2,8 +2,9 @@
 
 use super::stokes_box::StokesBox;
 use super::{
-    check_stokes, fits, positive, Built, Context, Distribution, Fill, Probe, SceneKind,
+    check_stokes, fits, positive, Built, Context, Distribution, Fill, Probe, Scales, SceneKind,
 };
+use crate::physics::Physics;
 use crate::sim::method::Method;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -102,6 +103,23 @@ impl SceneKind for VanKeken {
 
     fn check_method(&self, method: &Method) -> Result<(), String> {
         check_stokes("van_keken", method, !self.lid)
+    }
+
+    /// Buoyancy of the layer below the interface, at the perturbation's wavelength
+    /// `2 width / modes`; the smallest length is the buoyant layer where it is thinnest (the
+    /// kernel must fit in it: at 30 particles per height, h = 2.5 dx, the support of 0.17
+    /// nearly spans the 0.18 and the peak comes 4.8 % late).
+    fn scales(&self, physics: &Physics) -> Scales {
+        Scales::buoyant(
+            physics,
+            (self.height, self.height),
+            (2.0 * self.width / self.modes as f64, self.interface),
+            self.density_ratio,
+            (
+                self.interface - self.amplitude.abs(),
+                "the buoyant layer at its thinnest",
+            ),
+        )
     }
 
     fn probe(&self, dx: f64) -> Probe {

@@ -28,6 +28,9 @@
 //!   benchmark's peak and the whole curve (the reference data hold no peaks for 1b and 1c,
 //!   whose rows carry the measured values). Primary: the largest of the peak, peak-time and
 //!   growth-rate errors.
+//! - `taylor_green` (Taylor & Green 1937, the decaying vortex in a doubly periodic square):
+//!   the velocity's relative L2 error against the analytical field at the end of the run.
+//!   Primary: that error.
 //!
 //! Adding a metric: a field of [`Metrics`], its computation in the case's arm of
 //! `evaluate`, and one line in [`COLUMNS`].
@@ -54,6 +57,7 @@ impl Case {
             Case::RayleighTaylor => &["bubble_error", "spike_error"],
             Case::Conservation => &["energy_drift_error"],
             Case::VanKeken => &["vrms_peak_error", "t_peak_error", "growth_rate_error"],
+            Case::TaylorGreen => &["velocity_l2_error"],
         }
     }
 
@@ -64,6 +68,7 @@ impl Case {
             Case::DamBreak | Case::Conservation => "dam_break",
             Case::RayleighTaylor => "rayleigh_taylor",
             Case::VanKeken => "van_keken",
+            Case::TaylorGreen => "taylor_green",
         }
     }
 }
@@ -90,6 +95,8 @@ pub struct Metrics {
     pub vrms_peak: Option<f64>,
     pub t_peak: Option<f64>,
     pub growth_rate: Option<f64>,
+    pub front_speed_error: Option<f64>,
+    pub velocity_l2_error: Option<f64>,
 }
 
 /// One row of `validation.csv`.
@@ -272,6 +279,21 @@ pub const COLUMNS: &[Column<Row>] = &[
     text("quick", "", "`true` with `sphlab validate --quick`", |r| {
         r.quick.to_string()
     }),
+    number(
+        "front_speed_error",
+        "relative",
+        "dam_break: the late front speed, the least-squares slope `dZ/dT` over `2 <= T <= 3`, \
+         against Martin & Moyce's (1952) over their points there (1.34): unlike the front's \
+         position, it does not carry the experiment's gate opening (README, Validation)",
+        |r| r.metrics.front_speed_error,
+    ),
+    number(
+        "velocity_l2_error",
+        "relative",
+        "taylor_green: the `velocity_l2_error` diagnostic at the end of the run, the \
+         velocity's relative L2 error against the analytical decaying field",
+        |r| r.metrics.velocity_l2_error,
+    ),
 ];
 
 /// A point of `comparison.csv`: the simulated value, and the reference where it has one.
@@ -470,8 +492,9 @@ fn write_validation_csv(path: &Path, rows: &[Row]) -> std::io::Result<()> {
     write_table(path, &header, &cells)
 }
 
-/// The row and comparison points of one run.
-fn evaluate(
+/// The row and comparison points of one run: its metrics against the case's reference
+/// (empty unless the run completed).
+pub fn evaluate(
     case: Case,
     spec: &RunSpec,
     outcome: &Outcome,
@@ -545,6 +568,13 @@ fn evaluate(
                 (f64::INFINITY, 0.0),
                 &mut points,
             );
+            let late = |p: &&(f64, f64)| (2.0..=3.0).contains(&p.0);
+            let speed = |c: &[(f64, f64)]| {
+                runner::least_squares_slope(&c.iter().filter(late).copied().collect::<Vec<_>>())
+            };
+            if let (Some(s), Some(r)) = (speed(&z), speed(&mm)) {
+                m.front_speed_error = Some((s - r).abs() / r);
+            }
         }
         (Case::RayleighTaylor, Scene::RayleighTaylor(scene)) => {
             let (width, height) = (scene.width, scene.height);
@@ -636,6 +666,28 @@ fn evaluate(
                 (f64::INFINITY, 0.0),
                 &mut points,
             );
+        }
+        (Case::TaylorGreen, Scene::TaylorGreen(scene)) => {
+            m.velocity_l2_error = series.pairs("velocity_l2_error").last().map(|(_, e)| e);
+            // The decay of vrms against the analytical e^(-2νk²t), marked every tenth row.
+            let k = 2.0 * std::f64::consts::PI / scene.length;
+            let rate = 2.0 * cfg.physics.viscosity * k * k;
+            let vrms: Vec<(f64, f64)> = series.pairs("vrms").collect();
+            if let Some(&(_, v0)) = vrms.first().filter(|p| p.1 > 0.0) {
+                let decay: Vec<(f64, f64)> = vrms.iter().map(|&(t, v)| (t, v / v0)).collect();
+                let exact: Vec<(f64, f64)> = vrms
+                    .iter()
+                    .step_by(10)
+                    .map(|&(t, _)| (t, (-rate * t).exp()))
+                    .collect();
+                compare(
+                    "decay_taylor_green",
+                    &decay,
+                    &exact,
+                    (f64::INFINITY, 0.0),
+                    &mut points,
+                );
+            }
         }
         _ => {}
     }
