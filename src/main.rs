@@ -3,7 +3,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use sphlab::experiment::runner::{self, Options, Shard, Status};
-use sphlab::experiment::{summary, Experiment};
+use sphlab::experiment::{regime, summary, Experiment};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,11 +23,14 @@ enum Command {
     Run(RunArgs),
     /// Print the runs a definition expands to.
     List(SelectArgs),
-    /// Validate definitions without running anything.
+    /// Validate definitions without running anything, and print their regime check.
     Check {
         /// Definition files.
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// Refuse a definition whose method models more or less than its scene needs.
+        #[arg(long)]
+        strict: bool,
     },
     /// Measure speed (particle-steps per second against size, threads, method, recording)
     /// and write the figures to CSV.
@@ -114,6 +117,10 @@ struct RunArgs {
     /// on every machine; summary.csv is rebuilt from every run's result.csv.
     #[arg(long, value_name = "K/N")]
     shard: Option<Shard>,
+    /// Refuse a definition whose method models more or less than its scene needs (the
+    /// regime check's notes), before anything runs.
+    #[arg(long)]
+    strict: bool,
 }
 
 #[derive(Args)]
@@ -176,11 +183,21 @@ fn key_value(s: &str) -> Result<(String, String), String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Check { files } => {
+        Command::Check { files, strict } => {
             let mut bad = false;
             for f in files {
                 match Experiment::load(&f, &[], &[]) {
-                    Ok(e) => println!("{}: ok, {} runs", f.display(), e.runs.len()),
+                    Ok(e) => {
+                        let checked = regime::check(&e);
+                        match regime::refusal(&e, &checked).filter(|_| strict) {
+                            Some(refused) => {
+                                eprintln!("error: {refused}");
+                                bad = true;
+                            }
+                            None => println!("{}: ok, {} runs", f.display(), e.runs.len()),
+                        }
+                        eprint!("{}", regime::render(&e.header.name, &checked));
+                    }
                     Err(e) => {
                         eprintln!("error: {e}");
                         bad = true;
@@ -245,6 +262,17 @@ fn run(a: RunArgs) -> ExitCode {
         match Experiment::load(f, &a.sets, &a.filters) {
             Ok(e) => experiments.push(e),
             Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    // The regime check: printed for every definition; with --strict a note refuses it.
+    for exp in &experiments {
+        let checked = regime::check(exp);
+        eprint!("{}", regime::render(&exp.header.name, &checked));
+        if a.strict {
+            if let Some(e) = regime::refusal(exp, &checked) {
                 eprintln!("error: {e}");
                 return ExitCode::from(2);
             }

@@ -2,6 +2,7 @@
 //! them. Everything is checked before any run starts or any folder is created.
 
 pub mod definition;
+pub mod regime;
 pub mod runner;
 pub mod summary;
 pub mod sweep;

@@ -430,6 +430,7 @@ fn simulate(
     s.growth_rate = growth_rate;
     s.time_to_lid = time_to_lid;
     s.atwood = atwood;
+    s.regime = Some(super::regime::assess(cfg));
     Ok(Outcome::new(&spec.id, &s))
 }
 

@@ -8,6 +8,7 @@
 //! shards of a sweep (`sphlab run --shard K/N`, on as many machines) and `sphlab summary`
 //! after an interrupted sweep all give the same file.
 
+use super::regime::{self, Regime};
 use super::sweep::render;
 use super::Experiment;
 use crate::diagnostics::Diagnostics;
@@ -91,6 +92,8 @@ pub struct Summary {
     pub time_to_lid: Option<f64>,
     /// Atwood number of the two fluids.
     pub atwood: Option<f64>,
+    /// The regime check of the run's configuration.
+    pub regime: Option<Regime>,
 }
 
 impl Summary {
@@ -115,6 +118,7 @@ impl Summary {
             growth_rate: None,
             time_to_lid: None,
             atwood: None,
+            regime: None,
         }
     }
 
@@ -256,6 +260,62 @@ pub const COLUMNS: &[Column<Summary>] = &[
         "fraction",
         "downbuilding: `buried_fraction` of the last diagnostics row",
         |s| s.last.as_ref()?.buried_fraction,
+    ),
+    number(
+        "flow_speed",
+        "m/s",
+        "the regime check's expected flow speed `U` (from the scene: the free fall \
+         `sqrt(2 g H)`, the buoyant rise `sqrt(A g λ)`, the Stokes speed `Δρ g b²/μ`, the \
+         vortex amplitude, ...)",
+        |s| Some(s.regime.as_ref()?.velocity),
+    ),
+    number(
+        "reynolds",
+        "",
+        "`U L / ν`, `L` the scene's length, `ν` the least viscous fluid's `physics.viscosity`; \
+         empty without viscosity",
+        |s| s.regime.as_ref()?.reynolds,
+    ),
+    number(
+        "froude",
+        "",
+        "`U / sqrt(g L)`; empty without gravity",
+        |s| s.regime.as_ref()?.froude,
+    ),
+    number(
+        "mach",
+        "",
+        "`U / c`, `c` the model's sound speed (`sqrt(k)` of the equation of state; for the \
+         `clavet2005` pressure `sqrt(k R / (4 dx⁴))`); empty for the creeping-flow and \
+         Clavet relaxation integrators",
+        |s| s.regime.as_ref()?.mach,
+    ),
+    number(
+        "bond",
+        "",
+        "the Bond number, once a method has surface tension (none has: empty)",
+        |s| s.regime.as_ref()?.bond,
+    ),
+    number(
+        "smallest_length_particles",
+        "count",
+        "the smallest length the scene asks about (a layer, the column, a vortex) over the \
+         spacing",
+        |s| Some(s.regime.as_ref()?.smallest_particles),
+    ),
+    number(
+        "support_particles",
+        "count",
+        "the kernel's support radius over the spacing",
+        |s| Some(s.regime.as_ref()?.support_particles),
+    ),
+    text(
+        "regime_notes",
+        "",
+        "where the method models more or less than the scene needs: `more: ...` or \
+         `less: ...`, one line each with the alternative, joined by ` | ` (the regime check, \
+         `src/experiment/regime.rs`)",
+        |s| s.regime.as_ref().map(regime::notes_cell).unwrap_or_default(),
     ),
 ];
 
