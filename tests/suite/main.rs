@@ -1,11 +1,13 @@
 //! The integration tests, one binary made of modules.
 
 mod analysis;
+mod analysis_inputs;
 mod bench;
 mod charts_common;
 mod conservation;
 mod contracts;
 mod definitions;
+mod degenerate;
 mod determinism;
 mod downbuilding;
 mod experiments;
@@ -14,6 +16,7 @@ mod hydrostatic;
 mod interrupt;
 mod kernels;
 mod neighbours;
+mod parser;
 mod recordings;
 mod rerun_files;
 mod resume;
