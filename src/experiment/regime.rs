@@ -6,7 +6,9 @@
 //!
 //! The numbers, with `U` the scene's expected flow speed, `L` its length, `ν` the smallest
 //! kinematic viscosity, `g` gravity, `c` the model's sound speed:
-//! - Reynolds `Re = U L / ν`: inertia against viscosity;
+//! - Reynolds `Re = U L / ν`: inertia against viscosity (`ν` the viscosity that sets `U`:
+//!   the least viscous fluid's for an inertial flow, the more viscous one's for a Stokes
+//!   flow);
 //! - Froude `Fr = U / sqrt(g L)`: inertia against gravity;
 //! - Mach `Ma = U / c` of the weakly compressible model's sound speed (`sqrt(k)` of its
 //!   equation of state; for the report's Clavet pressure, the effective `sqrt(k_eff)`,
@@ -181,7 +183,8 @@ pub fn assess(cfg: &RunConfig) -> Regime {
         let scale = u.max((g * s.depth).sqrt());
         let variation = (scale / c).powi(2);
         let needed = scale / DENSITY_VARIATION.sqrt();
-        if variation > DENSITY_VARIATION {
+        // The default sound speed, ten times the free-fall speed, sits on the threshold.
+        if variation > DENSITY_VARIATION * (1.0 + 1e-9) {
             note(
                 Excess::Less,
                 &stiffness_key,

@@ -272,8 +272,9 @@ pub const COLUMNS: &[Column<Summary>] = &[
     number(
         "reynolds",
         "",
-        "`U L / ν`, `L` the scene's length, `ν` the least viscous fluid's `physics.viscosity`; \
-         empty without viscosity",
+        "`U L / ν`, `L` the scene's length, `ν` the viscosity that sets `U` (the least viscous \
+         fluid's for an inertial flow, the more viscous one's for a Stokes flow); empty \
+         without viscosity",
         |s| s.regime.as_ref()?.reynolds,
     ),
     number(

@@ -23,7 +23,9 @@ pub struct Scales {
     pub smallest_name: &'static str,
     /// Heavy over light rest density of two fluids; `None` with one fluid.
     pub density_ratio: Option<f64>,
-    /// Kinematic viscosity of the least viscous fluid (m²/s): the Reynolds number's.
+    /// Kinematic viscosity of the Reynolds number (m²/s): the least viscous fluid's where
+    /// inertia sets the speed, the more viscous fluid's where viscosity does (the one in the
+    /// speed's estimate).
     pub viscosity: f64,
 }
 
@@ -55,10 +57,10 @@ impl Scales {
         let (nu_min, nu_max) = viscosities(physics);
         let inertial = (2.0 * g * depth).sqrt();
         let viscous = g * depth * depth / nu_max.max(f64::MIN_POSITIVE);
-        let (velocity, velocity_basis) = if viscous < inertial {
-            (viscous, "the viscous fall g H²/ν")
+        let (velocity, velocity_basis, viscosity) = if viscous < inertial {
+            (viscous, "the viscous fall g H²/ν", nu_max)
         } else {
-            (inertial, "the free fall sqrt(2 g H)")
+            (inertial, "the free fall sqrt(2 g H)", nu_min)
         };
         Scales {
             length,
@@ -68,7 +70,7 @@ impl Scales {
             smallest: smallest.0,
             smallest_name: smallest.1,
             density_ratio: None,
-            viscosity: nu_min,
+            viscosity,
         }
     }
 
@@ -89,10 +91,14 @@ impl Scales {
         let inertial = (atwood * g * wavelength).sqrt();
         let viscous =
             (density_ratio - 1.0).abs() * g * buoyant * buoyant / nu_max.max(f64::MIN_POSITIVE);
-        let (velocity, velocity_basis) = if viscous < inertial {
-            (viscous, "the Stokes speed Δρ g b²/μ of the buoyant layer")
+        let (velocity, velocity_basis, viscosity) = if viscous < inertial {
+            (
+                viscous,
+                "the Stokes speed Δρ g b²/μ of the buoyant layer",
+                nu_max,
+            )
         } else {
-            (inertial, "the buoyant rise sqrt(A g λ)")
+            (inertial, "the buoyant rise sqrt(A g λ)", nu_min)
         };
         Scales {
             length,
@@ -102,7 +108,7 @@ impl Scales {
             smallest: smallest.0,
             smallest_name: smallest.1,
             density_ratio: Some(density_ratio),
-            viscosity: nu_min,
+            viscosity,
         }
     }
 }
