@@ -37,6 +37,7 @@ pub mod diagnostics;
 pub mod experiment;
 pub mod output;
 pub mod physics;
+pub mod plan;
 pub mod scene;
 pub mod setup;
 pub mod sim;

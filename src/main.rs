@@ -23,6 +23,11 @@ enum Command {
     Run(RunArgs),
     /// Print the runs a definition expands to.
     List(SelectArgs),
+    /// Find the cheapest method variant and spacing that meet the definition's [target]: a
+    /// coarse ladder, a fit of error against cost per method, a confirming run (refined once
+    /// on a miss), within the target's budget; writes <out>/plan-<name>/ (plan.csv, fit.csv,
+    /// chosen.toml, plan.png).
+    Plan(PlanArgs),
     /// Validate definitions without running anything (each run's scene is built and
     /// checked as `run` would), and print their regime check.
     Check {
@@ -126,6 +131,21 @@ struct RunArgs {
     /// regime check's notes), before anything runs.
     #[arg(long)]
     strict: bool,
+}
+
+#[derive(Args)]
+struct PlanArgs {
+    /// Definition file, with a [target] table.
+    file: PathBuf,
+    /// Output root: the plan goes to DIR/plan-<name>.
+    #[arg(long, default_value = "runs")]
+    out: PathBuf,
+    /// Threads of each run; default: the cores.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Redo runs the plan already made.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Args)]
@@ -244,6 +264,7 @@ fn main() -> ExitCode {
         Command::Slurm(a) => slurm(a),
         Command::Analyse { dir, out } => python("analyse.py", &dir, out.as_deref()),
         Command::Validate(a) => validate(a),
+        Command::Plan(a) => plan(a),
         Command::Bench { out, quick, cases } => match sphlab::bench::run(&out, quick, &cases) {
             Ok(rows) => {
                 print!("{}", sphlab::bench::table(&rows));
@@ -493,6 +514,49 @@ fn python(script: &str, dir: &std::path::Path, out: Option<&std::path::Path>) ->
             eprintln!("error: cannot run python3 {}: {e}", script.display());
             ExitCode::FAILURE
         }
+    }
+}
+
+/// `sphlab plan FILE`: exit 0 when the target is met, 1 when not (the best configuration
+/// found is written all the same), 2 for a definition that cannot be planned, 130 when
+/// interrupted.
+fn plan(a: PlanArgs) -> ExitCode {
+    let plan = match sphlab::plan::Plan::load(&a.file) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    install_stop_handler();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let opts = Options {
+        out: a.out.clone(),
+        jobs: 1,
+        threads: a.threads.unwrap_or(cores).max(1),
+        quick: false,
+        force: a.force,
+        connect: None,
+        bars: std::io::stderr().is_terminal(),
+        shard: None,
+    };
+    let report = match plan.run(&a.out, &opts) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {}: {e}", a.out.display());
+            return ExitCode::FAILURE;
+        }
+    };
+    if report.interrupted {
+        return ExitCode::from(130);
+    }
+    if python("plan.py", &report.dir, None) != ExitCode::SUCCESS {
+        eprintln!("note: no chart (plan.py failed); plan.csv and fit.csv are written");
+    }
+    if report.met {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
     }
 }
 

@@ -206,6 +206,83 @@ pub struct Header {
     /// For a validation case (`experiments/validation/`): its metric and quick form.
     #[serde(default)]
     pub validation: Option<Section>,
+    /// The accuracy `sphlab plan` looks for the cheapest configuration to meet.
+    #[serde(default)]
+    pub target: Option<Target>,
+}
+
+/// `[target]`: the accuracy `sphlab plan` meets at the least cost (`src/plan.rs`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Target {
+    /// The metric: a column of `validation.csv` for a validation case, else a number column
+    /// of `summary.csv`, else a column of `diagnostics.csv` (its last value). Required.
+    pub metric: String,
+    /// The largest acceptable value of the metric. Required, > 0.
+    pub max: f64,
+    /// The spacings (m) of the coarse ladder, run for every variant; default: the coarsest
+    /// spacing of the definition `s` (its sweep's largest, or `scene.spacing`) and `s / √2`,
+    /// `s / 2`.
+    #[serde(default)]
+    pub ladder: Vec<f64>,
+    /// Most runs the plan makes, the ladder included; default 12.
+    #[serde(default = "twelve")]
+    pub max_runs: usize,
+    /// Most wall time the plan takes (s), its runs together; default: no limit. A run is
+    /// stopped at what is left of it, and a run predicted to take longer is not started.
+    #[serde(default)]
+    pub max_wall_time: Option<f64>,
+    /// What a run costs: `particle_steps` (fluid particles times steps, deterministic;
+    /// default) or `wall_time` (seconds, for comparing methods of unlike cost per step).
+    #[serde(default)]
+    pub cost: Cost,
+}
+
+/// The cost measure of `[target]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Cost {
+    /// Fluid particles times steps.
+    #[default]
+    ParticleSteps,
+    /// Wall time (s).
+    WallTime,
+}
+
+fn twelve() -> usize {
+    12
+}
+
+impl Target {
+    /// Checks the numbers (the metric's name is checked by `sphlab plan`, which knows the
+    /// columns).
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        if !(self.max > 0.0 && self.max.is_finite()) {
+            return Err((
+                "target.max",
+                format!("must be a finite number > 0, got {}", self.max),
+            ));
+        }
+        if let Some(s) = self.ladder.iter().find(|s| !(**s > 0.0 && s.is_finite())) {
+            return Err((
+                "target.ladder",
+                format!("spacings must be finite and > 0, got {s}"),
+            ));
+        }
+        if self.max_runs < 2 {
+            return Err((
+                "target.max_runs",
+                format!(
+                    "must be at least 2 (a fit needs two runs), got {}",
+                    self.max_runs
+                ),
+            ));
+        }
+        if let Some(t) = self.max_wall_time.filter(|t| !(*t > 0.0 && t.is_finite())) {
+            return Err(("target.max_wall_time", format!("must be > 0 (s), got {t}")));
+        }
+        Ok(())
+    }
 }
 
 impl RunConfig {

@@ -92,15 +92,18 @@ struct WholeFile {
     variant: Vec<Table>,
     #[serde(default)]
     validation: Option<definition::Section>,
+    #[serde(default)]
+    target: Option<definition::Target>,
 }
 
-const HEADER_KEYS: [&str; 6] = [
+const HEADER_KEYS: [&str; 7] = [
     "name",
     "description",
     "sweep",
     "analysis",
     "variant",
     "validation",
+    "target",
 ];
 
 /// Applies a `[[variant]]` to a run table: each section it names (`scene`, `method`,
@@ -203,7 +206,7 @@ impl Experiment {
         let header_table: Table = table
             .iter()
             .filter(|(k, _)| {
-                ["name", "description", "analysis", "validation"].contains(&k.as_str())
+                ["name", "description", "analysis", "validation", "target"].contains(&k.as_str())
             })
             .map(|(k, v)| (k.clone(), v.clone()))
             .collect();
@@ -221,6 +224,9 @@ impl Experiment {
                     header.name
                 ),
             ));
+        }
+        if let Some(t) = &header.target {
+            t.validate().map_err(|(key, m)| err(Some(key), m))?;
         }
         let base: Table = table
             .iter()
