@@ -18,6 +18,7 @@ mod kernels;
 mod neighbours;
 mod parser;
 mod recordings;
+mod plan;
 mod regime;
 mod rerun_files;
 mod resume;
