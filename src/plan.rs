@@ -396,10 +396,17 @@ impl Planner<'_> {
                 return Ok(None);
             }
         };
-        let exp = self
-            .plan
-            .experiment(method, spacing, left)
-            .map_err(|e| std::io::Error::other(e.to_string()))?;
+        let build = |wall| {
+            self.plan
+                .experiment(method, spacing, wall)
+                .map_err(|e| std::io::Error::other(e.to_string()))
+        };
+        let mut exp = build(left)?;
+        // A run made before under another wall-time limit (what was left of the budget
+        // then) is the same run: reuse it.
+        if let Some(wall) = self.made_before(&exp) {
+            exp = build(Some(wall))?;
+        }
         let mut opts = self.opts.clone();
         opts.out = self.dir.clone();
         opts.jobs = 1;
@@ -448,6 +455,21 @@ impl Planner<'_> {
         self.report.trials.push(t);
         self.write()?;
         Ok(Some(self.report.trials.len() - 1))
+    }
+
+    /// The wall-time limit of the same run made before, when it finished.
+    fn made_before(&self, exp: &Experiment) -> Option<f64> {
+        if self.opts.force {
+            return None;
+        }
+        let spec = &exp.runs[0];
+        let dir = self.dir.join(&exp.header.name).join("runs").join(&spec.id);
+        let text = std::fs::read_to_string(dir.join("config.toml")).ok()?;
+        let mut stored: crate::experiment::definition::RunConfig = toml::from_str(&text).ok()?;
+        let wall = stored.run.max_wall_time;
+        stored.run.max_wall_time = spec.config.run.max_wall_time;
+        let result = summary::read_result(&dir.join(summary::RESULT_FILE), &spec.id).ok()?;
+        (stored == spec.config && result.status == Status::Completed).then_some(wall)
     }
 
     /// The wall time `method` at `spacing` should take: its runs' wall time per particle-step

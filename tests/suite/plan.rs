@@ -120,6 +120,12 @@ fn a_target_out_of_budget_gives_the_best_found_and_keeps_every_run() {
     assert!(err.contains("confirm run of `wcsph`"), "{err}");
     assert!(err.contains("s left of the 20 s budget"), "{err}");
     assert!(err.contains("NOT met (6 runs"), "{err}");
+    // Planned again, the runs made under another wall-time limit are reused: the same
+    // plan.csv, wall times included.
+    let csv = |d: &Path| std::fs::read_to_string(d.join("plan.csv")).expect("plan.csv");
+    let before = csv(&dir.join("wall/plan-taylor_green_plan"));
+    expect_exit(&dir, &["plan", "wall.toml", "--out", "wall", "--threads", "1"], 1);
+    assert_eq!(csv(&dir.join("wall/plan-taylor_green_plan")), before);
 }
 
 #[test]
