@@ -212,7 +212,10 @@ impl Plan {
         if let Err(names) = known {
             return Err(err(
                 "target.metric",
-                format!("`{}` is not a metric of this definition ({names})", target.metric),
+                format!(
+                    "`{}` is not a metric of this definition ({names})",
+                    target.metric
+                ),
             ));
         }
         let table: Table = toml::from_str(&exp.text).expect("the definition parsed");
@@ -279,8 +282,7 @@ impl Plan {
                 .collect();
             t.insert("variant".into(), Value::Array(keep));
         }
-        sweep::set_path(&mut t, "scene.spacing", Value::Float(spacing))
-            .expect("scene is a table");
+        sweep::set_path(&mut t, "scene.spacing", Value::Float(spacing)).expect("scene is a table");
         t
     }
 
@@ -360,7 +362,10 @@ impl Planner<'_> {
             Some(max) => {
                 let left = max - self.elapsed();
                 if left <= 0.0 {
-                    return Err(format!("the budget of {} s of wall time is spent", fmt(max)));
+                    return Err(format!(
+                        "the budget of {} s of wall time is spent",
+                        fmt(max)
+                    ));
                 }
                 if let Some(w) = wall.filter(|w| *w > left) {
                     return Err(format!(
@@ -418,7 +423,13 @@ impl Planner<'_> {
         }
         let spec = &exp.runs[0];
         let run_dir = self.dir.join(&exp.header.name).join("runs").join(&spec.id);
-        let error = metric(&self.plan.exp, &self.target().metric, spec, &outcome, &run_dir)?;
+        let error = metric(
+            &self.plan.exp,
+            &self.target().metric,
+            spec,
+            &outcome,
+            &run_dir,
+        )?;
         let number = |name: &str| outcome.get(name).parse::<f64>().unwrap_or(f64::NAN);
         let t = Trial {
             stage,
@@ -483,7 +494,10 @@ impl Planner<'_> {
             .collect();
         let per = runs.iter().map(|t| t.wall_time).sum::<f64>()
             / runs.iter().map(|t| t.particle_steps()).sum::<f64>();
-        let pts: Vec<(f64, f64)> = runs.iter().map(|t| (t.spacing, t.particle_steps())).collect();
+        let pts: Vec<(f64, f64)> = runs
+            .iter()
+            .map(|t| (t.spacing, t.particle_steps()))
+            .collect();
         Power::fit(&pts).map(|f| per * f.at(spacing))
     }
 
@@ -820,7 +834,10 @@ fn metric_known(exp: &Experiment, metric: &str) -> Result<(), String> {
         return if names.contains(&metric) {
             Ok(())
         } else {
-            Err(format!("a validation case: a column of validation.csv, {}", names.join(", ")))
+            Err(format!(
+                "a validation case: a column of validation.csv, {}",
+                names.join(", ")
+            ))
         };
     }
     let in_summary = summary::COLUMNS

@@ -316,7 +316,12 @@ pub const COLUMNS: &[Column<Summary>] = &[
         "where the method models more or less than the scene needs: `more: ...` or \
          `less: ...`, one line each with the alternative, joined by ` | ` (the regime check, \
          `src/experiment/regime.rs`)",
-        |s| s.regime.as_ref().map(regime::notes_cell).unwrap_or_default(),
+        |s| {
+            s.regime
+                .as_ref()
+                .map(regime::notes_cell)
+                .unwrap_or_default()
+        },
     ),
 ];
 

@@ -38,7 +38,11 @@ fn a_power_law_is_fitted_exactly() {
         .expect("three points");
     assert!((fit.order - 0.75).abs() < 1e-12 && (fit.coefficient - 3.0).abs() < 1e-12);
     assert!((fit.solve(law(1000.0)) - 1000.0).abs() < 1e-9);
-    assert_eq!(Power::fit(&[(1.0, 1.0), (1.0, 2.0)]), None, "one cost: no fit");
+    assert_eq!(
+        Power::fit(&[(1.0, 1.0), (1.0, 2.0)]),
+        None,
+        "one cost: no fit"
+    );
 }
 
 #[test]
@@ -46,7 +50,11 @@ fn the_taylor_green_target_is_met_and_confirmed() {
     require_python();
     let dir = scratch("plan-taylor-green");
     write(&dir, "tg.toml", &taylor_green());
-    let err = expect_exit(&dir, &["plan", "tg.toml", "--out", "out", "--threads", "1"], 0);
+    let err = expect_exit(
+        &dir,
+        &["plan", "tg.toml", "--out", "out", "--threads", "1"],
+        0,
+    );
     let plan = dir.join("out/plan-taylor_green_plan");
     let rows = plan_rows(&plan);
     // The ladder: 3 spacings x 2 methods, then at least one run at a predicted spacing.
@@ -56,7 +64,10 @@ fn the_taylor_green_target_is_met_and_confirmed() {
     assert_eq!(chosen.len(), 1, "{rows:?}");
     let (stage, spacing, error, meets, _) = chosen[0].clone();
     assert!(meets && error.expect("an error") <= 0.05, "{rows:?}");
-    assert_ne!(stage, "ladder", "no ladder run meets 5 %: the prediction is run");
+    assert_ne!(
+        stage, "ladder",
+        "no ladder run meets 5 %: the prediction is run"
+    );
     assert!(err.contains("met: `wcsph` at spacing"), "{err}");
     assert!(err.contains("predicted 0.05 at cost"), "{err}");
     let (fit_header, fits) = read_csv(&plan.join("fit.csv"));
@@ -72,17 +83,32 @@ fn the_taylor_green_target_is_met_and_confirmed() {
     // again it gives the same error.
     let text = std::fs::read_to_string(plan.join("chosen.toml")).expect("chosen.toml");
     assert!(text.contains(&format!("spacing = {spacing}")), "{text}");
-    assert!(!text.contains("[target]") && !text.contains("[sweep]"), "{text}");
-    expect_exit(&plan, &["run", "chosen.toml", "--out", "again", "--threads", "1"], 0);
+    assert!(
+        !text.contains("[target]") && !text.contains("[sweep]"),
+        "{text}"
+    );
+    expect_exit(
+        &plan,
+        &["run", "chosen.toml", "--out", "again", "--threads", "1"],
+        0,
+    );
     let d = plan.join("again/taylor_green_plan/runs/variant=wcsph/diagnostics.csv");
     let (header, diagnostics) = read_csv(&d);
     let last: f64 = diagnostics.last().expect("rows")[col(&header, "velocity_l2_error")]
         .parse()
         .expect("an error");
-    assert_eq!(Some(last), error, "the chosen definition reproduces the run");
+    assert_eq!(
+        Some(last),
+        error,
+        "the chosen definition reproduces the run"
+    );
     assert_chart(&plan, "plan");
     // Planned again, every run is reused.
-    let again = expect_exit(&dir, &["plan", "tg.toml", "--out", "out", "--threads", "1"], 0);
+    let again = expect_exit(
+        &dir,
+        &["plan", "tg.toml", "--out", "out", "--threads", "1"],
+        0,
+    );
     assert_eq!(plan_rows(&plan), rows, "{again}");
 }
 
@@ -92,14 +118,28 @@ fn a_target_out_of_budget_gives_the_best_found_and_keeps_every_run() {
     let dir = scratch("plan-budget");
     let text = taylor_green().replace("max = 0.05", "max = 0.001");
     // The run budget: the ladder's first four runs.
-    write(&dir, "runs.toml", &text.replace("max_runs = 10", "max_runs = 4"));
-    let err = expect_exit(&dir, &["plan", "runs.toml", "--out", "out", "--threads", "1"], 1);
-    assert!(err.contains("not started: the budget of 4 runs is spent"), "{err}");
+    write(
+        &dir,
+        "runs.toml",
+        &text.replace("max_runs = 10", "max_runs = 4"),
+    );
+    let err = expect_exit(
+        &dir,
+        &["plan", "runs.toml", "--out", "out", "--threads", "1"],
+        1,
+    );
+    assert!(
+        err.contains("not started: the budget of 4 runs is spent"),
+        "{err}"
+    );
     assert!(
         err.contains("target velocity_l2_error <= 0.001 NOT met (4 runs"),
         "{err}"
     );
-    assert!(err.contains("the best found: `wcsph` at spacing 0.05"), "{err}");
+    assert!(
+        err.contains("the best found: `wcsph` at spacing 0.05"),
+        "{err}"
+    );
     let plan = dir.join("out/plan-taylor_green_plan");
     let (header, rows) = read_csv(&plan.join("plan.csv"));
     assert_eq!(rows.len(), 4);
@@ -108,7 +148,10 @@ fn a_target_out_of_budget_gives_the_best_found_and_keeps_every_run() {
         assert!(run.join("result.csv").is_file(), "{} kept", run.display());
     }
     let chosen = std::fs::read_to_string(plan.join("chosen.toml")).expect("the best found");
-    assert!(chosen.contains("does NOT meet velocity_l2_error <= 0.001"), "{chosen}");
+    assert!(
+        chosen.contains("does NOT meet velocity_l2_error <= 0.001"),
+        "{chosen}"
+    );
     assert_chart(&plan, "plan");
     // The wall-time budget: the predicted run (some 10^7 particle-steps) is not started.
     write(
@@ -116,7 +159,11 @@ fn a_target_out_of_budget_gives_the_best_found_and_keeps_every_run() {
         "wall.toml",
         &text.replace("max_runs = 10", "max_runs = 10\nmax_wall_time = 20.0"),
     );
-    let err = expect_exit(&dir, &["plan", "wall.toml", "--out", "wall", "--threads", "1"], 1);
+    let err = expect_exit(
+        &dir,
+        &["plan", "wall.toml", "--out", "wall", "--threads", "1"],
+        1,
+    );
     assert!(err.contains("confirm run of `wcsph`"), "{err}");
     assert!(err.contains("s left of the 20 s budget"), "{err}");
     assert!(err.contains("NOT met (6 runs"), "{err}");
@@ -124,7 +171,11 @@ fn a_target_out_of_budget_gives_the_best_found_and_keeps_every_run() {
     // plan.csv, wall times included.
     let csv = |d: &Path| std::fs::read_to_string(d.join("plan.csv")).expect("plan.csv");
     let before = csv(&dir.join("wall/plan-taylor_green_plan"));
-    expect_exit(&dir, &["plan", "wall.toml", "--out", "wall", "--threads", "1"], 1);
+    expect_exit(
+        &dir,
+        &["plan", "wall.toml", "--out", "wall", "--threads", "1"],
+        1,
+    );
     assert_eq!(csv(&dir.join("wall/plan-taylor_green_plan")), before);
 }
 
@@ -135,13 +186,19 @@ fn a_definition_that_cannot_be_planned_is_refused_before_anything_is_written() {
     let target = "[target]\nmetric = \"velocity_l2_error\"\nmax = 0.05\n\
                   ladder = [0.0833, 0.0667, 0.05]\nmax_runs = 10\n";
     for (text, needle) in [
-        (tg.replace(target, ""), "key `target`: `sphlab plan` needs a [target] table"),
+        (
+            tg.replace(target, ""),
+            "key `target`: `sphlab plan` needs a [target] table",
+        ),
         (
             tg.replace("\"velocity_l2_error\"", "\"velocity_error\""),
             "key `target.metric`: `velocity_error` is not a metric",
         ),
         (tg.replace("max = 0.05", "max = 0.0"), "key `target.max`"),
-        (tg.replace("max_runs = 10", "max_runs = 10\nbudget = 3"), "budget"),
+        (
+            tg.replace("max_runs = 10", "max_runs = 10\nbudget = 3"),
+            "budget",
+        ),
         (
             tg.replace("ladder = [0.0833, 0.0667, 0.05]", "ladder = [0.5]"),
             "key `target.ladder`",
@@ -153,7 +210,10 @@ fn a_definition_that_cannot_be_planned_is_refused_before_anything_is_written() {
     ] {
         write(&dir, "bad.toml", &text);
         let err = expect_exit(&dir, &["plan", "bad.toml", "--out", "out"], 2);
-        assert!(err.contains("bad.toml") && err.contains(needle), "{needle}: {err}");
+        assert!(
+            err.contains("bad.toml") && err.contains(needle),
+            "{needle}: {err}"
+        );
         assert!(!dir.join("out").exists(), "{needle}: nothing is written");
     }
 }

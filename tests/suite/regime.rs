@@ -46,7 +46,10 @@ fn the_numbers_and_notes_reach_summary_csv() {
         ],
         0,
     );
-    assert!(err.contains("regime of integrator=symplectic: Re = "), "{err}");
+    assert!(
+        err.contains("regime of integrator=symplectic: Re = "),
+        "{err}"
+    );
     assert!(
         err.contains("models less than needed (every run): sound speed c = 20 m/s"),
         "{err}"
@@ -61,7 +64,10 @@ fn the_numbers_and_notes_reach_summary_csv() {
         assert!((number("flow_speed") - u).abs() < 1e-9 * u);
         assert!((number("froude") - u / 9.81f64.sqrt()).abs() < 1e-9);
         assert!((number("mach") - u / 20.0).abs() < 1e-9);
-        assert!(number("reynolds") > 1e5, "inviscid: only the artificial viscosity");
+        assert!(
+            number("reynolds") > 1e5,
+            "inviscid: only the artificial viscosity"
+        );
         assert_eq!(cell(r, "bond"), "", "no method has surface tension");
         assert!(number("smallest_length_particles") > number("support_particles"));
         assert!(
@@ -82,12 +88,21 @@ fn strict_refuses_before_anything_is_written() {
     for args in [
         vec!["check", "slow_sound.toml", "--strict"],
         vec!["run", "slow_sound.toml", "--strict", "--out", "out"],
-        vec!["run", "slow_sound.toml", "--strict", "--out", "out", "--quick"],
+        vec![
+            "run",
+            "slow_sound.toml",
+            "--strict",
+            "--out",
+            "out",
+            "--quick",
+        ],
     ] {
         let err = expect_exit(&dir, &args, 2);
         assert!(
-            err.contains("slow_sound.toml: key `physics.sound_speed`: run `integrator=symplectic` \
-                 models less than the scene needs (--strict): sound speed c = 20 m/s"),
+            err.contains(
+                "slow_sound.toml: key `physics.sound_speed`: run `integrator=symplectic` \
+                 models less than the scene needs (--strict): sound speed c = 20 m/s"
+            ),
             "{args:?}: {err}"
         );
         assert!(!dir.join("out").exists(), "{args:?}: nothing is written");
@@ -96,7 +111,14 @@ fn strict_refuses_before_anything_is_written() {
     write(&dir, "quickstart.toml", &quickstart_text());
     expect_exit(
         &dir,
-        &["run", "quickstart.toml", "--strict", "--out", "out", "--quick"],
+        &[
+            "run",
+            "quickstart.toml",
+            "--strict",
+            "--out",
+            "out",
+            "--quick",
+        ],
         0,
     );
 }
@@ -105,14 +127,26 @@ fn strict_refuses_before_anything_is_written() {
 fn each_note_names_its_key_and_alternative() {
     let base = quickstart_text();
     // A wide kernel: more than needed.
-    let wide = base.replace("kernel = \"wendland_c2\"", "kernel = \"wendland_c2\"\nh_factor = 5.0");
+    let wide = base.replace(
+        "kernel = \"wendland_c2\"",
+        "kernel = \"wendland_c2\"\nh_factor = 5.0",
+    );
     let notes = &regimes(&wide)[0].1.notes;
     assert_eq!(notes.len(), 1, "{notes:?}");
-    assert_eq!((notes[0].excess, notes[0].key.as_str()), (Excess::More, "method.h_factor"));
-    assert!(notes[0].text.contains("support spans 10 spacings"), "{notes:?}");
+    assert_eq!(
+        (notes[0].excess, notes[0].key.as_str()),
+        (Excess::More, "method.h_factor")
+    );
+    assert!(
+        notes[0].text.contains("support spans 10 spacings"),
+        "{notes:?}"
+    );
     // A stiff sound speed: more than needed (time steps shorter than a 1 % error needs).
     let notes = &regimes(&with_sound_speed(1000.0))[0].1.notes;
-    assert_eq!((notes[0].excess, notes[0].key.as_str()), (Excess::More, "physics.sound_speed"));
+    assert_eq!(
+        (notes[0].excess, notes[0].key.as_str()),
+        (Excess::More, "physics.sound_speed")
+    );
     // A fixed step over the acoustic limit: less.
     let fixed = base.replace(
         "time_step = { cfl = { courant = 0.2 } }",

@@ -252,6 +252,7 @@ fn quick_validation_meets_its_bounds_and_converges() {
         "rayleigh_taylor",
         "conservation",
         "van_keken",
+        "taylor_green",
     ] {
         assert!(
             t.rows.iter().any(|r| r[0] == case),
@@ -292,6 +293,13 @@ fn quick_validation_meets_its_bounds_and_converges() {
         "hydrostatic bottom pressure within 3 %: {bottom:?}"
     );
     assert_bound_and_falls(&t, "hydrostatic", "wcsph", "density_error", 1e-3);
+    // Taylor-Green: WCSPH (h = 2 dx) falls from 8.2 % to 6.1 % between 16 and 20 particles
+    // per period when this bound was set.
+    let tg = t.series("taylor_green", "wcsph", "velocity_l2_error");
+    assert!(
+        tg.len() == 2 && tg[1].1 < tg[0].1 && tg[1].1 < 0.08,
+        "taylor_green/wcsph: {tg:?}"
+    );
     // Mass stays in the tank with WCSPH.
     for (_, m) in t.series("conservation", "wcsph", "mass_error") {
         assert_eq!(m, 0.0, "WCSPH loses no fluid through the walls");
