@@ -401,16 +401,28 @@ impl Planner<'_> {
                 return Ok(None);
             }
         };
-        let build = |wall| {
-            self.plan
-                .experiment(method, spacing, wall)
-                .map_err(|e| std::io::Error::other(e.to_string()))
+        // A predicted spacing the definition does not take (a layer thinner than the
+        // kernel's support, say) is not run.
+        let mut exp = match self.plan.experiment(method, spacing, left) {
+            Ok(e) => e,
+            Err(e) => {
+                self.say(format!(
+                    "{stage} run of {} at spacing {} not started: the definition refuses it: \
+                     {}",
+                    shown(method),
+                    crate::experiment::regime::sig(spacing),
+                    e.message
+                ));
+                return Ok(None);
+            }
         };
-        let mut exp = build(left)?;
         // A run made before under another wall-time limit (what was left of the budget
         // then) is the same run: reuse it.
         if let Some(wall) = self.made_before(&exp) {
-            exp = build(Some(wall))?;
+            exp = self
+                .plan
+                .experiment(method, spacing, Some(wall))
+                .map_err(|e| std::io::Error::other(e.to_string()))?;
         }
         let mut opts = self.opts.clone();
         opts.out = self.dir.clone();
