@@ -3,7 +3,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use sphlab::experiment::runner::{self, Options, Shard, Status};
-use sphlab::experiment::{summary, Checks, Experiment};
+use sphlab::experiment::{regime, summary, Checks, Experiment};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -23,8 +23,13 @@ enum Command {
     Run(RunArgs),
     /// Print the runs a definition expands to.
     List(SelectArgs),
+    /// Find the cheapest method variant and spacing that meet the definition's [target]: a
+    /// coarse ladder, a fit of error against cost per method, a confirming run (refined once
+    /// on a miss), within the target's budget; writes <out>/plan-<name>/ (plan.csv, fit.csv,
+    /// chosen.toml, plan.png).
+    Plan(PlanArgs),
     /// Validate definitions without running anything (each run's scene is built and
-    /// checked as `run` would).
+    /// checked as `run` would), and print their regime check.
     Check {
         /// Definition files.
         #[arg(required = true)]
@@ -32,6 +37,9 @@ enum Command {
         /// Accept runs of more steps than the sanity limit, as `run --force` does.
         #[arg(long)]
         force: bool,
+        /// Refuse a definition whose method models more or less than its scene needs.
+        #[arg(long)]
+        strict: bool,
     },
     /// Measure speed (particle-steps per second against size, threads, method, recording)
     /// and write the figures to CSV.
@@ -119,6 +127,25 @@ struct RunArgs {
     /// on every machine; summary.csv is rebuilt from every run's result.csv.
     #[arg(long, value_name = "K/N")]
     shard: Option<Shard>,
+    /// Refuse a definition whose method models more or less than its scene needs (the
+    /// regime check's notes), before anything runs.
+    #[arg(long)]
+    strict: bool,
+}
+
+#[derive(Args)]
+struct PlanArgs {
+    /// Definition file, with a [target] table.
+    file: PathBuf,
+    /// Output root: the plan goes to DIR/plan-<name>.
+    #[arg(long, default_value = "runs")]
+    out: PathBuf,
+    /// Threads of each run; default: the cores.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Redo runs the plan already made.
+    #[arg(long)]
+    force: bool,
 }
 
 #[derive(Args)]
@@ -155,7 +182,7 @@ struct ValidateArgs {
     #[arg(long, default_value = "runs/validation")]
     out: PathBuf,
     /// Run only this case (hydrostatic, dam_break, rayleigh_taylor, conservation, van_keken,
-    /// with its 3-D form; or a 3-D form alone: hydrostatic_3d, ...); repeatable.
+    /// taylor_green, with its 3-D form; or a 3-D form alone: hydrostatic_3d, ...); repeatable.
     #[arg(long = "case", value_name = "NAME")]
     cases: Vec<String>,
     /// Folder of the case definitions.
@@ -182,7 +209,11 @@ fn key_value(s: &str) -> Result<(String, String), String> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Check { files, force } => {
+        Command::Check {
+            files,
+            force,
+            strict,
+        } => {
             let mut bad = false;
             let checks = Checks {
                 force,
@@ -190,7 +221,17 @@ fn main() -> ExitCode {
             };
             for f in files {
                 match Experiment::load_with(&f, &[], &[], &checks) {
-                    Ok(e) => println!("{}: ok, {} runs", f.display(), e.runs.len()),
+                    Ok(e) => {
+                        let checked = regime::check(&e);
+                        match regime::refusal(&e, &checked).filter(|_| strict) {
+                            Some(refused) => {
+                                eprintln!("error: {refused}");
+                                bad = true;
+                            }
+                            None => println!("{}: ok, {} runs", f.display(), e.runs.len()),
+                        }
+                        eprint!("{}", regime::render(&e.header.name, &checked));
+                    }
                     Err(e) => {
                         eprintln!("error: {e}");
                         bad = true;
@@ -224,6 +265,7 @@ fn main() -> ExitCode {
         Command::Slurm(a) => slurm(a),
         Command::Analyse { dir, out } => python("analyse.py", &dir, out.as_deref()),
         Command::Validate(a) => validate(a),
+        Command::Plan(a) => plan(a),
         Command::Bench { out, quick, cases } => match sphlab::bench::run(&out, quick, &cases) {
             Ok(rows) => {
                 print!("{}", sphlab::bench::table(&rows));
@@ -262,6 +304,17 @@ fn run(a: RunArgs) -> ExitCode {
         match Experiment::load_with(f, &a.sets, &a.filters, &checks) {
             Ok(e) => experiments.push(e),
             Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::from(2);
+            }
+        }
+    }
+    // The regime check: printed for every definition; with --strict a note refuses it.
+    for exp in &experiments {
+        let checked = regime::check(exp);
+        eprint!("{}", regime::render(&exp.header.name, &checked));
+        if a.strict {
+            if let Some(e) = regime::refusal(exp, &checked) {
                 eprintln!("error: {e}");
                 return ExitCode::from(2);
             }
@@ -462,6 +515,49 @@ fn python(script: &str, dir: &std::path::Path, out: Option<&std::path::Path>) ->
             eprintln!("error: cannot run python3 {}: {e}", script.display());
             ExitCode::FAILURE
         }
+    }
+}
+
+/// `sphlab plan FILE`: exit 0 when the target is met, 1 when not (the best configuration
+/// found is written all the same), 2 for a definition that cannot be planned, 130 when
+/// interrupted.
+fn plan(a: PlanArgs) -> ExitCode {
+    let plan = match sphlab::plan::Plan::load(&a.file) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    install_stop_handler();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let opts = Options {
+        out: a.out.clone(),
+        jobs: 1,
+        threads: a.threads.unwrap_or(cores).max(1),
+        quick: false,
+        force: a.force,
+        connect: None,
+        bars: std::io::stderr().is_terminal(),
+        shard: None,
+    };
+    let report = match plan.run(&a.out, &opts) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {}: {e}", a.out.display());
+            return ExitCode::FAILURE;
+        }
+    };
+    if report.interrupted {
+        return ExitCode::from(130);
+    }
+    if python("plan.py", &report.dir, None) != ExitCode::SUCCESS {
+        eprintln!("note: no chart (plan.py failed); plan.csv and fit.csv are written");
+    }
+    if report.met {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
     }
 }
 

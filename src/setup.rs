@@ -20,19 +20,14 @@ pub struct Setup<const D: usize> {
     pub n_fluid: usize,
 }
 
-/// The length of `physics.gravity` (m/s^2), two or three components (in 3-D a two-component
-/// `[gx, gy]` is `[gx, gy, 0]`: `y` is up in both).
-fn gravity_norm(physics: &Physics) -> f64 {
-    physics.gravity.iter().map(|g| g * g).sum::<f64>().sqrt()
-}
-
-/// The reference sound speed c0 (m/s): `physics.sound_speed`, or `sound_speed_factor
-/// sqrt(2 g H)` with H the fluid height.
+/// The reference sound speed c0 (m/s): `physics.sound_speed`, or `sound_speed_factor` times
+/// the scene's reference speed (the free-fall speed `sqrt(2 g H)` unless the scene knows
+/// better, [`crate::scene::SceneKind::sound_reference`]).
 pub fn sound_speed(scene: &Scene, physics: &Physics) -> f64 {
-    let g = gravity_norm(physics);
+    let g = crate::scene::scales::gravity(physics);
     physics
         .sound_speed
-        .unwrap_or(physics.sound_speed_factor * (2.0 * g * scene.fluid_height()).sqrt().max(1e-12))
+        .unwrap_or(physics.sound_speed_factor * scene.kind().sound_reference(g).max(1e-12))
 }
 
 /// What the scene builder needs of the method and physics: the equation of state with the
@@ -42,7 +37,7 @@ pub fn context(scene: &Scene, method: &Method, physics: &Physics, seed: u64) -> 
     let dx = scene.spacing();
     let h = method.h.unwrap_or(method.h_factor * dx);
     let support = method.kernel.support_factor() * h;
-    let g = gravity_norm(physics);
+    let g = crate::scene::scales::gravity(physics);
     let c0 = sound_speed(scene, physics);
     let walls = match method.boundary {
         Boundary::Liu2003(_) => WallStyle {

@@ -402,7 +402,8 @@ pub fn check(cfg: &RunConfig, checks: &Checks) -> Result<Size, Refusal> {
         // The overburden is thin at first and grows with sedimentation.
         Probe::Surface { y0, .. } => lengths.push(("the salt layer", y0)),
         Probe::Hydrostatic { depth } => lengths.push(("the water depth", depth)),
-        Probe::None => {}
+        // The periodic square's side is the fluid's width and height.
+        Probe::TaylorGreen { .. } | Probe::None => {}
     }
     for (what, l) in lengths {
         if l < support * (1.0 - 1e-9) {

@@ -265,7 +265,7 @@ fn kind_styles(n_kinds: usize) -> Vec<rr::KindStyle> {
 }
 
 /// Diagnostics logged to the recording as time series.
-const LOGGED: [&str; 8] = [
+const LOGGED: [&str; 9] = [
     "mean_density_error",
     "kinetic_energy",
     "max_speed",
@@ -274,6 +274,7 @@ const LOGGED: [&str; 8] = [
     "interface_max",
     "front",
     "bottom_pressure_error",
+    "velocity_l2_error",
 ];
 
 /// Runs one run in `D` dimensions (the scene's).
@@ -453,6 +454,7 @@ fn simulate<const D: usize>(
     s.atwood = atwood;
     s.vrms_growth_rate = sim.stokes.as_ref().and_then(|_| fit_vrms_growth(&vrms));
     s.linear_growth_rate = cfg.scene.kind().reference_growth_rate(&cfg.physics);
+    s.regime = Some(super::regime::assess(cfg));
     Ok(Outcome::new(&spec.id, &s))
 }
 
@@ -517,6 +519,7 @@ fn applies(name: &str, probe: &Probe) -> bool {
         }
         "front" => matches!(probe, Probe::DamBreak { .. }),
         "bottom_pressure_error" => matches!(probe, Probe::Hydrostatic { .. }),
+        "velocity_l2_error" => matches!(probe, Probe::TaylorGreen { .. }),
         _ => true,
     }
 }

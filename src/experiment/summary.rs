@@ -8,6 +8,7 @@
 //! shards of a sweep (`sphlab run --shard K/N`, on as many machines) and `sphlab summary`
 //! after an interrupted sweep all give the same file.
 
+use super::regime::{self, Regime};
 use super::sweep::render;
 use super::Experiment;
 use crate::diagnostics::Diagnostics;
@@ -95,6 +96,8 @@ pub struct Summary {
     pub vrms_growth_rate: Option<f64>,
     /// The linear theory's growth rate of the scene's interface mode (1/s).
     pub linear_growth_rate: Option<f64>,
+    /// The regime check of the run's configuration.
+    pub regime: Option<Regime>,
 }
 
 impl Summary {
@@ -121,6 +124,7 @@ impl Summary {
             atwood: None,
             vrms_growth_rate: None,
             linear_growth_rate: None,
+            regime: None,
         }
     }
 
@@ -280,6 +284,68 @@ pub const COLUMNS: &[Column<Summary>] = &[
          second term in 3-D; `analysis/van_keken_linear.py`, `src/scene/van_keken.rs`), in \
          the run's units: times `Δρ g height / η_dense`",
         |s| s.linear_growth_rate,
+    ),
+    number(
+        "flow_speed",
+        "m/s",
+        "the regime check's expected flow speed `U` (from the scene: the free fall \
+         `sqrt(2 g H)`, the buoyant rise `sqrt(A g λ)`, the Stokes speed `Δρ g b²/μ`, the \
+         vortex amplitude, ...)",
+        |s| Some(s.regime.as_ref()?.velocity),
+    ),
+    number(
+        "reynolds",
+        "",
+        "`U L / ν`, `L` the scene's length, `ν` the viscosity that sets `U` (the least viscous \
+         fluid's for an inertial flow, the more viscous one's for a Stokes flow); empty \
+         without viscosity",
+        |s| s.regime.as_ref()?.reynolds,
+    ),
+    number(
+        "froude",
+        "",
+        "`U / sqrt(g L)`; empty without gravity",
+        |s| s.regime.as_ref()?.froude,
+    ),
+    number(
+        "mach",
+        "",
+        "`U / c`, `c` the model's sound speed (`sqrt(k)` of the equation of state; for the \
+         `clavet2005` pressure `sqrt(k R / (4 dx⁴))`); empty for the creeping-flow and \
+         Clavet relaxation integrators",
+        |s| s.regime.as_ref()?.mach,
+    ),
+    number(
+        "bond",
+        "",
+        "the Bond number, once a method has surface tension (none has: empty)",
+        |s| s.regime.as_ref()?.bond,
+    ),
+    number(
+        "smallest_length_particles",
+        "count",
+        "the smallest length the scene asks about (a layer, the column, a vortex) over the \
+         spacing",
+        |s| Some(s.regime.as_ref()?.smallest_particles),
+    ),
+    number(
+        "support_particles",
+        "count",
+        "the kernel's support radius over the spacing",
+        |s| Some(s.regime.as_ref()?.support_particles),
+    ),
+    text(
+        "regime_notes",
+        "",
+        "where the method models more or less than the scene needs: `more: ...` or \
+         `less: ...`, one line each with the alternative, joined by ` | ` (the regime check, \
+         `src/experiment/regime.rs`)",
+        |s| {
+            s.regime
+                .as_ref()
+                .map(regime::notes_cell)
+                .unwrap_or_default()
+        },
     ),
 ];
 
