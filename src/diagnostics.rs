@@ -38,6 +38,14 @@
 //!   iteration),
 //!   `solver_unknowns`, `solver_nonzeros` (lower triangle of the matrix), `symbolic_reused`
 //!   (1 when the step reused the symbolic factorisation).
+//! - DFSPH only (`integrator = "dfsph"`), the step's solves: `density_iterations` and
+//!   `divergence_iterations` (Jacobi iterations of the constant-density and divergence-free
+//!   solves), `density_solve_error` (mean predicted compression `max(ρ*/ρ0 - 1, 0)` left by
+//!   the density solve), `divergence_solve_error` (mean compression over one step
+//!   `max(dt Dρ/Dt / ρ0, 0)` left by the divergence solve), `viscosity_iterations`
+//!   (conjugate-gradient iterations of the implicit viscosity, empty without it). With DFSPH
+//!   the density is the solver's, `ρ0 max(Σ_j V_j W_ij, 1)` (see [`crate::sim::dfsph`]), and
+//!   the hydrostatic density reference is `ρ0`.
 //! - down-building only (`scene.kind = "downbuilding"`), in vertical columns of width `bin`
 //!   (one spacing) across the box: `surface_height`, the mean over columns of the highest
 //!   fluid particle plus half a spacing; `surface_diapirs`, the number of exposures, runs of
@@ -103,6 +111,8 @@ pub struct Diagnostics {
     pub vrms: f64,
     /// Statistics of the creeping-flow solve of the step.
     pub solver: Option<crate::sim::stokes::SolveStats>,
+    /// Statistics of the DFSPH solves of the step.
+    pub dfsph: Option<crate::sim::dfsph::Stats>,
     /// Salt exposures at the surface (down-building).
     pub surface_diapirs: Option<f64>,
     /// Mean distance between neighbouring exposures (m).
@@ -150,6 +160,11 @@ impl Diagnostics {
             "solver_unknowns" => self.solver?.unknowns as f64,
             "solver_nonzeros" => self.solver?.nonzeros as f64,
             "symbolic_reused" => f64::from(u8::from(self.solver?.symbolic_reused)),
+            "density_iterations" => f64::from(self.dfsph?.density_iterations),
+            "divergence_iterations" => f64::from(self.dfsph?.divergence_iterations),
+            "density_solve_error" => self.dfsph?.density_error,
+            "divergence_solve_error" => self.dfsph?.divergence_error,
+            "viscosity_iterations" => f64::from(self.dfsph?.viscosity_iterations?),
             "surface_diapirs" => return self.surface_diapirs,
             "diapir_spacing" => return self.diapir_spacing,
             "buried_fraction" => return self.buried_fraction,
@@ -202,6 +217,7 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
         d.vrms = (vol_v2 / vol).sqrt();
     }
     d.solver = sim.stokes.as_ref().map(|s| s.stats);
+    d.dfsph = sim.dfsph.as_ref().map(|s| s.stats);
     if n > 0 {
         d.mean_density = rho_sum / n as f64;
         d.mean_density_error = err_sum / n as f64;
@@ -238,7 +254,11 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
                     let y = p.pos[i][1];
                     let reference = rest[0] * g.norm() * (depth - y);
                     sq += ((p.p[i] - reference) / scale).powi(2);
-                    let rho_h = sim.params.eos.density(reference, rest[0]);
+                    let rho_h = if sim.dfsph.is_some() {
+                        rest[0]
+                    } else {
+                        sim.params.eos.density(reference, rest[0])
+                    };
                     sq_rho += ((p.rho[i] - rho_h) / rest[0]).powi(2);
                     if y < 2.0 * dx {
                         nb += 1;

@@ -106,8 +106,10 @@ pub struct Outcome {
 
 /// A short method label for grouping runs: `pressure/density/integrator` tags.
 pub fn method_label(m: &Method) -> String {
-    if m.integrator == crate::sim::method::Integrator::Stokes {
-        return "stokes".into();
+    match m.integrator {
+        crate::sim::method::Integrator::Stokes => return "stokes".into(),
+        crate::sim::method::Integrator::Dfsph => return "dfsph".into(),
+        _ => {}
     }
     format!(
         "{}/{}/{}",

@@ -7,7 +7,7 @@ use std::io::BufWriter;
 use std::path::Path;
 
 /// Diagnostics columns, in order: the contract of `diagnostics.csv`.
-pub const DIAGNOSTICS_COLUMNS: [&str; 35] = [
+pub const DIAGNOSTICS_COLUMNS: [&str; 40] = [
     "step",
     "time",
     "dt",
@@ -43,6 +43,11 @@ pub const DIAGNOSTICS_COLUMNS: [&str; 35] = [
     "surface_diapirs",
     "diapir_spacing",
     "buried_fraction",
+    "density_iterations",
+    "divergence_iterations",
+    "density_solve_error",
+    "divergence_solve_error",
+    "viscosity_iterations",
 ];
 
 /// Writes `diagnostics.csv`.

@@ -3,6 +3,7 @@
 //! experiment definition names methods (`eos = { tait = { gamma = 7 } }`), never numbers.
 //! Each field documents its default; the defaults are the cheapest sound choice.
 
+use super::dfsph::Dfsph;
 use super::kernel::KernelKind;
 use super::stokes::Stokes;
 use serde::de::DeserializeOwned;
@@ -312,6 +313,14 @@ pub enum Integrator {
     /// `physics.rest_density`, walls are no-slip. The CFL step is `C h / |v|_max`, bounded by
     /// `max_dt` (required).
     Stokes,
+    /// Divergence-free SPH (Bender & Koschier 2015, 2017; [`crate::sim::dfsph`], parameters
+    /// in `[method.dfsph]`): incompressible, with an implicit pressure from a constant-density
+    /// and a divergence-free solve each step, and a CFL step from the flow speed (no sound
+    /// speed). `density`, `eos`, `pressure` and `density_diffusion` are not used; walls are
+    /// the scene's wall particles with pressure mirroring (`boundary` must not be
+    /// `liu2003`); `viscosity` is none or `morris1997` (explicit), or set
+    /// `[method.dfsph] viscosity = "weiler2018"` (implicit).
+    Dfsph,
 }
 
 /// Time-step policy.
@@ -411,6 +420,9 @@ pub struct Method {
     /// [`Stokes::default`].
     #[serde(default)]
     pub stokes: Option<Stokes>,
+    /// DFSPH solver parameters, for `integrator = "dfsph"`; default [`Dfsph::default`].
+    #[serde(default)]
+    pub dfsph: Option<Dfsph>,
 }
 
 fn default_kernel() -> KernelKind {
@@ -442,6 +454,7 @@ impl Default for Method {
             time_step: TimeStep::default(),
             relaxation: None,
             stokes: None,
+            dfsph: None,
         }
     }
 }
@@ -534,6 +547,39 @@ impl Method {
             }
             _ => {}
         }
+        match (self.integrator, &self.dfsph) {
+            (Integrator::Dfsph, d) => {
+                let d = d.unwrap_or_default();
+                d.validate()?;
+                if matches!(self.boundary, Boundary::Liu2003 { .. }) {
+                    return Err("method.boundary = \"liu2003\" cannot hold an incompressible \
+                                fluid: method.integrator = \"dfsph\" needs wall particles \
+                                (\"adami2012\", the default)"
+                        .into());
+                }
+                match (&self.viscosity, d.viscosity) {
+                    (None, _) | (Some(Viscosity::Morris1997 {}), None) => {}
+                    (Some(Viscosity::Morris1997 {}), Some(_)) => {
+                        return Err("method.viscosity = \"morris1997\" and \
+                                    method.dfsph.viscosity are both set: give the explicit \
+                                    or the implicit viscosity"
+                            .into())
+                    }
+                    (Some(v), _) => {
+                        return Err(format!(
+                            "method.viscosity = \"{}\" is not a physical viscosity: \
+                             method.integrator = \"dfsph\" takes none, \"morris1997\" \
+                             (explicit) or method.dfsph.viscosity = \"weiler2018\" (implicit)",
+                            tag_of(v)
+                        ))
+                    }
+                }
+            }
+            (_, Some(_)) => {
+                return Err("method.dfsph is only used with method.integrator = \"dfsph\"".into())
+            }
+            _ => {}
+        }
         if let TimeStep::Fixed { dt } = self.time_step {
             if !(dt > 0.0) {
                 return Err(format!("method.time_step.fixed.dt must be > 0, got {dt}"));
@@ -556,6 +602,11 @@ impl Method {
     /// The creeping-flow parameters in effect with `integrator = "stokes"`.
     pub fn stokes_params(&self) -> Stokes {
         self.stokes.unwrap_or_default()
+    }
+
+    /// The DFSPH parameters in effect with `integrator = "dfsph"`.
+    pub fn dfsph_params(&self) -> Dfsph {
+        self.dfsph.unwrap_or_default()
     }
 
     /// The δ of the density diffusion, when it is on.

@@ -1,6 +1,7 @@
 //! The SPH engine: particles, kernels, equations of state, forces, neighbour search,
 //! integration and the stability monitor. It knows nothing of TOML files, CSV or Rerun.
 
+pub mod dfsph;
 pub mod domain;
 pub mod eos;
 pub mod forces;

@@ -137,6 +137,12 @@ impl<const D: usize> CellGrid<D> {
         std::mem::swap(particles, &mut self.back);
     }
 
+    /// The permutation of the last [`CellGrid::sort`]: new index `n` holds the particle that
+    /// had index `perm[n]` before it, for quantities kept outside [`Particles`].
+    pub fn permutation(&self) -> &[u32] {
+        &self.perm
+    }
+
     /// Calls `f(j, r_ij, r_ij^2)` for every particle `j` (including `i` itself) within the
     /// radius of particle `i`, where `r_ij = x_i - x_j` is the nearest-image difference.
     /// Valid after [`CellGrid::sort`] while positions have not moved since.

@@ -107,6 +107,18 @@ pub enum Reason {
         /// What went wrong.
         what: &'static str,
     },
+    /// An iterative solve of the DFSPH integrator did not reach its tolerance within its
+    /// iteration cap.
+    NotConverged {
+        /// Which solve (`density`, `divergence`, `viscosity`).
+        solve: &'static str,
+        /// Iterations done.
+        iterations: u32,
+        /// The error left.
+        error: f64,
+        /// The tolerance.
+        tolerance: f64,
+    },
     /// The mean density error passed its threshold.
     DensityError {
         /// The error seen.
@@ -126,7 +138,7 @@ impl Reason {
             Reason::LeftDomain { .. } => "left_domain",
             Reason::SpeedLimit { .. } => "speed_limit",
             Reason::DensityError { .. } => "density_error",
-            Reason::SolverFailed { .. } => "solver_failed",
+            Reason::SolverFailed { .. } | Reason::NotConverged { .. } => "solver_failed",
         }
     }
 }
@@ -157,6 +169,16 @@ impl fmt::Display for Reason {
                 "speed_limit: a particle reached {speed:.3e} m/s, over the limit {limit:.3e} m/s"
             ),
             Reason::SolverFailed { what } => write!(f, "solver_failed: {what}"),
+            Reason::NotConverged {
+                solve,
+                iterations,
+                error,
+                tolerance,
+            } => write!(
+                f,
+                "solver_failed: the DFSPH {solve} solve did not converge in {iterations} \
+                 iterations (error {error:.3e}, tolerance {tolerance:.3e})"
+            ),
             Reason::DensityError { error, limit } => write!(
                 f,
                 "density_error: mean |rho/rho0 - 1| = {error:.3} passed the limit {limit:.3}"

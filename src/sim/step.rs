@@ -2,6 +2,7 @@
 //! forces, integration. [`Simulation`] owns the state and every buffer, so a warm step
 //! allocates nothing.
 
+use super::dfsph;
 use super::domain::{Domain, Mirror, Walls};
 use super::eos::EquationOfState;
 use super::forces::{boundary, density, pressure, viscosity};
@@ -73,6 +74,8 @@ pub struct Simulation<const D: usize> {
     /// The creeping-flow solver, with `integrator = "stokes"`.
     pub stokes: Option<stokes::Solver<D>>,
     solver_error: Option<stokes::SolveError>,
+    /// The incompressible solver, with `integrator = "dfsph"`.
+    pub dfsph: Option<dfsph::Solver<D>>,
 }
 
 /// Most times a creeping-flow midpoint step is redone with a smaller step (see
@@ -109,6 +112,20 @@ impl<const D: usize> Simulation<D> {
                 .unwrap_or(support),
         };
         let grid = CellGrid::new(&domain, radius);
+        let dfsph = (method.integrator == Integrator::Dfsph).then(|| {
+            let setup = dfsph::Setup {
+                gravity: params.gravity,
+                h: params.h,
+                spacing: params.spacing,
+                domain,
+                rest_density: params.rest_density.clone(),
+                viscosity: params.viscosity.clone(),
+                time_step: method.time_step.clone(),
+                explicit_viscosity: matches!(method.viscosity, Some(Viscosity::Morris1997 {})),
+                c0: params.c0,
+            };
+            dfsph::Solver::new(method.dfsph_params(), setup)
+        });
         let n = particles.len();
         let has_walls = particles.kind.iter().any(|k| !k.is_fluid());
         let monitor = Monitor::new(
@@ -137,6 +154,7 @@ impl<const D: usize> Simulation<D> {
             has_walls,
             stokes,
             solver_error: None,
+            dfsph,
         };
         // Densities, pressures and rates (or the creeping-flow velocity) of the initial state,
         // so step 0 is measured like every other (the relaxation computes its own at its first
@@ -145,6 +163,12 @@ impl<const D: usize> Simulation<D> {
         match sim.method.integrator {
             Integrator::Clavet2005 => {}
             Integrator::Stokes => crate::with_kernel!(kind, D, h, |k| sim.solve_stokes(k, true)),
+            Integrator::Dfsph => {
+                if let Some(solver) = sim.dfsph.as_mut() {
+                    let (p, grid, eos) = (&mut sim.particles, &mut sim.grid, &sim.params.eos);
+                    crate::with_kernel!(kind, D, h, |k| solver.start(k, p, grid, eos));
+                }
+            }
             _ => crate::with_kernel!(kind, D, h, |k| sim.evaluate(k)),
         }
         sim
@@ -161,6 +185,9 @@ impl<const D: usize> Simulation<D> {
     pub fn mean_neighbours(&self) -> f64 {
         if let Some(solver) = &self.stokes {
             return solver.mean_neighbours(&self.particles, &self.params.mirrors, self.support());
+        }
+        if let Some(solver) = &self.dfsph {
+            return solver.mean_neighbours(&self.particles);
         }
         let (mut s, mut n) = (0u64, 0u64);
         for (k, &c) in self.particles.kind.iter().zip(&self.neighbours) {
@@ -190,6 +217,13 @@ impl<const D: usize> Simulation<D> {
             };
             return Err(Failure {
                 reason: Reason::SolverFailed { what },
+                step: self.step,
+                time: self.time,
+            });
+        }
+        if let Some(e) = self.dfsph.as_mut().and_then(|s| s.take_failure()) {
+            return Err(Failure {
+                reason: e.reason(),
                 step: self.step,
                 time: self.time,
             });
@@ -351,6 +385,13 @@ impl<const D: usize> Simulation<D> {
             }
             Integrator::Clavet2005 => self.relax(),
             Integrator::Stokes => self.stokes_step(k),
+            Integrator::Dfsph => {
+                if let Some(solver) = self.dfsph.as_mut() {
+                    let dt = solver.step(k, &mut self.particles, &mut self.grid);
+                    self.evaluated = true;
+                    self.finish(dt);
+                }
+            }
             Integrator::Leapfrog => {
                 if !self.evaluated {
                     self.evaluate(k);

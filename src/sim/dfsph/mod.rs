@@ -1,0 +1,557 @@
+//! Divergence-free SPH (DFSPH; Bender & Koschier 2015, "Divergence-free smoothed particle
+//! hydrodynamics", SCA; 2017, "Divergence-free SPH for incompressible and viscous fluids",
+//! IEEE TVCG 23): incompressible flow with an implicit pressure, selected with
+//! `method.integrator = "dfsph"` and tuned in `[method.dfsph]` ([`Dfsph`]).
+//!
+//! Each step, with neighbour lists built once at the step's positions (kernel gradients
+//! cached for every iteration):
+//! 1. non-pressure accelerations `a_i` (gravity, an explicit viscosity) and the time step;
+//! 2. `v* = v + dt a`, then, with `[method.dfsph] viscosity`, the implicit viscosity solve;
+//! 3. the constant-density solve: pressures that make the density predicted at the end of
+//!    the step, `ρ*_i = ρ_i + dt Dρ_i/Dt`, the rest density;
+//! 4. `x' = x + dt v`; neighbour lists, densities and solver factors at `x'`;
+//! 5. the divergence-free solve: pressures that make `Dρ_i/Dt = 0` with the new velocities.
+//!
+//! Discretisation (`d` the dimension, sums over neighbours `j` within the support):
+//! - every particle has the volume `V = 1/δ0` of the lattice it starts on, `δ0 = Σ W(|x_n|)`
+//!   over the points `x_n` of a square (cubic) lattice of spacing `dx`, self included, so
+//!   that a lattice at rest is exactly at rest density (mass summation `Σ m_j W_ij` differs
+//!   from it by the lattice's kernel sum, 0.1-1 %); wall particles take Akinci et al.'s
+//!   (2012, "Versatile rigid-fluid coupling for incompressible SPH", ACM TOG 31) volume
+//!   `V_b = 1/Σ_b' W_bb'` over the walls, capped at `V` (the existing walls fill the kernel
+//!   support, so a wall particle on the face, whose sum misses the fluid side, has the lattice
+//!   cell's volume; only where walls overlap, at the kinks of a sloped bed, is it smaller);
+//! - the density constraint is on the number density (the volume form of Solenthaler &
+//!   Pajarola 2008), the same for every fluid whatever its rest density:
+//!   `C_i = Σ_j V_j W_ij - 1` (self and walls included), `ρ_i = ρ0_i (1 + C_i)`; so a light
+//!   and a heavy fluid meet at a sharp interface without a spurious tension;
+//! - the pressure force is the negative gradient of the constraints, `F_k = -Σ_i λ_i ∇_k C_i`
+//!   with `λ_i = p_i V_i`:
+//!   `a_i = -(V_i/m_i) [Σ_f V_f (p_i + p_f) ∇W_if + 2 p_i Σ_b V_b ∇W_ib]`, `f` fluid, `b`
+//!   wall: symmetric between fluid particles (momentum is conserved), and a wall particle
+//!   takes the pressure of the fluid particle it pushes (pressure mirroring, Akinci et al.
+//!   2012; the factor 2 is `p_i + p_b` with `p_b = p_i`);
+//! - a Jacobi iteration on the pressures, as Bender & Koschier, with the exact diagonal: the
+//!   velocity change that `Δp_i` makes, fed back into `C_i`, is `ΔC_i = -dt² Δp_i/α_i` with
+//!   `1/α_i = V_i [(V G_i + S_i)·(V G_i + 2 S_i)/m_i + V² Σ_f |∇W_if|²/m_f]`,
+//!   `G_i = Σ_f ∇W_if`, `S_i = Σ_b V_b ∇W_ib`; so each iteration sets
+//!   `p_i ← max(0, p_i + α_i e_i/dt²)` from the remaining error `e_i` and moves the velocities
+//!   by the change. Pressures never pull (`p >= 0`): a free surface needs no condition and
+//!   fluid does not stick to walls. The error of the density solve is
+//!   `e_i = C_i + dt Σ_j V_j (v_i - v_j)·∇W_ij` (the density predicted after the step), of
+//!   the divergence solve `e_i = dt Σ_j V_j (v_i - v_j)·∇W_ij`, for particles with a nearly
+//!   full neighbourhood only (at least 60 % of the lattice's neighbours, as Bender &
+//!   Koschier ask 20 in 3-D): a particle at the surface may approach the fluid until it is
+//!   at rest density, which the density solve enforces;
+//! - each solve stops when the mean of `max(e_i, 0)` over the fluid is at most its
+//!   tolerance, and starts from the pressures of the previous step (warm start), which are
+//!   applied before the first iteration; the density solve's pressure is the fluid's
+//!   pressure `p` in the diagnostics, and a hydrostatic scene starts from its hydrostatic
+//!   pressure, so a column at rest is in equilibrium from the first step;
+//! - the stored density is `ρ0_i max(1 + C_i, 1)`: a particle at a free surface, whose kernel
+//!   support is cut, is not an expanded incompressible fluid; the mean density error is then
+//!   the compression the solver leaves (Bender & Koschier measure it so).
+//!
+//! Time step: `dt = min(C h / |v|_max, C_f sqrt(h / |a|_max), C_ν h² / ν, max_dt)` with
+//! `method.time_step = { cfl = { courant = C, force = C_f, viscous = C_ν, max_dt } }`, `a`
+//! the non-pressure acceleration and the viscous limit only with an explicit viscosity: no
+//! sound speed enters.
+
+mod lists;
+mod pressure;
+mod viscosity;
+
+use super::domain::Domain;
+use super::eos::EquationOfState;
+use super::kernel::Kernel;
+use super::method::{optional_tag, TimeStep};
+use super::neighbours::CellGrid;
+use super::particles::Particles;
+use super::stability::Reason;
+use super::vector::Vector;
+use lists::Lists;
+use serde::{Deserialize, Serialize};
+
+/// Smallest work unit handed to a rayon worker; results do not depend on it.
+const MIN_CHUNK: usize = 256;
+
+/// Fewest iterations of the constant-density solve in a step (SPlisHSPlasH's): the
+/// tolerance bounds the mean error, and a particle compressed while the mean is within it
+/// (the corner of a free surface at a wall, the bottom row under a column) would otherwise
+/// gather compression over many steps and be pushed out all at once.
+const MIN_DENSITY_ITERATIONS: u32 = 2;
+
+/// Fewest iterations of the divergence-free solve in a step (SPlisHSPlasH's).
+const MIN_DIVERGENCE_ITERATIONS: u32 = 1;
+
+/// A fluid fills its container when every particle's neighbourhood holds at least this
+/// fraction of the rest volume at the start (`Σ_j V_j W_ij >= 0.99`).
+const FILLED: f64 = 0.99;
+
+/// Parameters of the DFSPH solver (`[method.dfsph]`, with `integrator = "dfsph"`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dfsph {
+    /// The constant-density solve stops when the mean predicted compression
+    /// `mean(max(ρ*/ρ0 - 1, 0))` is at most this; default 1e-4 (0.01 %, SPlisHSPlasH's
+    /// default).
+    #[serde(default = "default_density_tolerance")]
+    pub density_tolerance: f64,
+    /// The divergence-free solve stops when the mean compression rate over one step,
+    /// `mean(max(dt Dρ/Dt / ρ0, 0))`, is at most this; default 1e-3 (0.1 %, SPlisHSPlasH's
+    /// default).
+    #[serde(default = "default_divergence_tolerance")]
+    pub divergence_tolerance: f64,
+    /// Most iterations of the constant-density solve in a step; default 100. A solve that
+    /// has not reached its tolerance by then ends the run as unstable.
+    #[serde(default = "default_iterations")]
+    pub max_density_iterations: u32,
+    /// Most iterations of the divergence-free solve in a step; default 100 (as above).
+    #[serde(default = "default_iterations")]
+    pub max_divergence_iterations: u32,
+    /// Start each solve from the pressures of the previous step; default true.
+    #[serde(default = "yes")]
+    pub warm_start: bool,
+    /// The implicit viscosity solve; default none. The fluids' viscosities are
+    /// `physics.viscosity` (and `viscosity_ratio` for the second fluid) times their rest
+    /// densities. An explicit viscosity is `method.viscosity = "morris1997"` instead.
+    #[serde(default, deserialize_with = "optional_tag")]
+    pub viscosity: Option<ImplicitViscosity>,
+}
+
+/// An implicit viscosity for the DFSPH solver.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ImplicitViscosity {
+    /// Weiler, Koschier, Brand & Bender (2018), "A physically consistent implicit viscosity
+    /// solver for SPH fluids", CGF 37: the viscous force
+    /// `F_i = 2 (d + 2) Σ_j V_i V_j μ_ij (v_ij · r_ij)/(r_ij² + 0.01 h²) ∇W_ij`
+    /// (`μ_ij` the harmonic mean of the two dynamic viscosities, a wall particle at rest with
+    /// the fluid's: no-slip) taken at the end of the step, `(M - dt F) v = M v*`, solved by
+    /// conjugate gradients with a diagonal preconditioner from `v*`. The operator is
+    /// symmetric positive definite, so the solve has no step limit.
+    Weiler2018 {
+        /// The iterations stop when the residual's norm over the right-hand side's is at most
+        /// this; default 1e-4.
+        #[serde(default = "default_viscosity_tolerance")]
+        tolerance: f64,
+        /// Most iterations in a step; default 200.
+        #[serde(default = "default_viscosity_iterations")]
+        max_iterations: u32,
+    },
+}
+
+fn default_density_tolerance() -> f64 {
+    1e-4
+}
+fn default_divergence_tolerance() -> f64 {
+    1e-3
+}
+fn default_iterations() -> u32 {
+    100
+}
+fn default_viscosity_tolerance() -> f64 {
+    1e-4
+}
+fn default_viscosity_iterations() -> u32 {
+    200
+}
+fn yes() -> bool {
+    true
+}
+
+impl Default for Dfsph {
+    fn default() -> Self {
+        Dfsph {
+            density_tolerance: default_density_tolerance(),
+            divergence_tolerance: default_divergence_tolerance(),
+            max_density_iterations: default_iterations(),
+            max_divergence_iterations: default_iterations(),
+            warm_start: true,
+            viscosity: None,
+        }
+    }
+}
+
+impl Dfsph {
+    /// Checks ranges; the message names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        for (key, v) in [
+            ("density_tolerance", self.density_tolerance),
+            ("divergence_tolerance", self.divergence_tolerance),
+        ] {
+            if !(v > 0.0) {
+                return Err(format!("method.dfsph.{key} must be > 0, got {v}"));
+            }
+        }
+        for (key, v) in [
+            ("max_density_iterations", self.max_density_iterations),
+            ("max_divergence_iterations", self.max_divergence_iterations),
+        ] {
+            if v == 0 {
+                return Err(format!("method.dfsph.{key} must be >= 1"));
+            }
+        }
+        if let Some(ImplicitViscosity::Weiler2018 {
+            tolerance,
+            max_iterations,
+        }) = self.viscosity
+        {
+            if !(tolerance > 0.0) {
+                return Err(format!(
+                    "method.dfsph.viscosity.weiler2018.tolerance must be > 0, got {tolerance}"
+                ));
+            }
+            if max_iterations == 0 {
+                return Err("method.dfsph.viscosity.weiler2018.max_iterations must be >= 1".into());
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What the solver needs of the scene and the physics, fixed for a run.
+#[derive(Clone, Debug)]
+pub struct Setup<const D: usize> {
+    /// Body force per unit mass (m/s^2).
+    pub gravity: Vector<D>,
+    /// Smoothing length (m).
+    pub h: f64,
+    /// Particle spacing of the lattice (m).
+    pub spacing: f64,
+    /// The domain, for nearest-image differences along periodic axes.
+    pub domain: Domain<D>,
+    /// Rest density of each fluid kind (kg/m^D).
+    pub rest_density: Vec<f64>,
+    /// Kinematic viscosity of each fluid kind (m^2/s).
+    pub viscosity: Vec<f64>,
+    /// The time-step policy.
+    pub time_step: TimeStep,
+    /// Apply Morris et al.'s (1997) viscosity explicitly (`method.viscosity = "morris1997"`).
+    pub explicit_viscosity: bool,
+    /// A speed that bounds the step of a fluid at rest without body forces (m/s): the
+    /// reference sound speed.
+    pub c0: f64,
+}
+
+/// Cost and convergence of the last step's solves.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    /// Iterations of the constant-density solve.
+    pub density_iterations: u32,
+    /// Iterations of the divergence-free solve.
+    pub divergence_iterations: u32,
+    /// Mean predicted compression `mean(max(ρ*/ρ0 - 1, 0))` after the density solve.
+    pub density_error: f64,
+    /// Mean compression over one step `mean(max(dt Dρ/Dt / ρ0, 0))` after the divergence solve.
+    pub divergence_error: f64,
+    /// Conjugate-gradient iterations of the implicit viscosity (none without it).
+    pub viscosity_iterations: Option<u32>,
+}
+
+/// A solve that did not reach its tolerance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NotConverged {
+    /// Which solve: `density`, `divergence` or `viscosity`.
+    pub solve: &'static str,
+    /// Iterations done.
+    pub iterations: u32,
+    /// The error left.
+    pub error: f64,
+    /// The tolerance.
+    pub tolerance: f64,
+}
+
+impl NotConverged {
+    /// The stability monitor's reason.
+    pub fn reason(&self) -> Reason {
+        Reason::NotConverged {
+            solve: self.solve,
+            iterations: self.iterations,
+            error: self.error,
+            tolerance: self.tolerance,
+        }
+    }
+}
+
+/// The solver: its parameters, the neighbour lists with cached kernel gradients, and every
+/// per-particle buffer (in the particles' order, permuted with them at each sort), so a warm
+/// step allocates nothing.
+pub struct Solver<const D: usize> {
+    params: Dfsph,
+    setup: Setup<D>,
+    lists: Lists<D>,
+    /// Pressure of the density correction (Pa), from zero each step.
+    correction: Vec<f64>,
+    /// Pressure change of the current iteration (Pa), fluid and walls.
+    dp: Vec<f64>,
+    wall_dp: Vec<f64>,
+    /// Per-particle error of the current iteration, summed in index order.
+    err: Vec<f64>,
+    /// Work vectors of the implicit viscosity.
+    cg: viscosity::Work<D>,
+    fluid: usize,
+    /// Statistics of the last step.
+    pub stats: Stats,
+    failed: Option<NotConverged>,
+}
+
+impl<const D: usize> Solver<D> {
+    /// A solver for `n` particles; [`Solver::start`] builds its lists.
+    pub fn new(params: Dfsph, setup: Setup<D>) -> Self {
+        Solver {
+            params,
+            setup,
+            lists: Lists::default(),
+            correction: Vec::new(),
+            dp: Vec::new(),
+            wall_dp: Vec::new(),
+            err: Vec::new(),
+            cg: viscosity::Work::default(),
+            fluid: 0,
+            stats: Stats::default(),
+            failed: None,
+        }
+    }
+
+    /// Prepares the first step: the wall volumes, the lists and densities at the initial
+    /// positions, and the initial pressure `p = p_eos(ρ)` of the fluid from the scene's
+    /// initial density (its hydrostatic pressure).
+    pub fn start<K: Kernel<D>>(
+        &mut self,
+        k: K,
+        p: &mut Particles<D>,
+        grid: &mut CellGrid<D>,
+        eos: &EquationOfState,
+    ) {
+        let n = p.len();
+        for i in 0..n {
+            p.p[i] = if p.kind[i].is_fluid() {
+                let rho0 = self.setup.rest_density[p.kind[i].index()];
+                eos.pressure(p.rho[i], rho0).max(0.0)
+            } else {
+                0.0
+            };
+        }
+        self.fluid = p.n_fluid();
+        self.correction = vec![0.0; n];
+        self.dp = vec![0.0; n];
+        self.wall_dp = vec![0.0; n];
+        self.err = vec![0.0; n];
+        self.lists.start(&k, p, grid, self.setup.spacing);
+        self.build(&k, p, grid);
+        // A fluid that fills its container (no particle at a free surface) starts with a
+        // background pressure, so that no wall pushes with less than the fluid's pressure
+        // at a lid (see the module documentation).
+        let filled = (0..p.len())
+            .all(|i| !p.kind[i].is_fluid() || self.lists.sites[i].c >= FILLED - 1.0);
+        if filled {
+            let rho = self.setup.rest_density.iter().cloned().fold(0.0, f64::max);
+            let background = rho * self.setup.gravity.norm() * k.support();
+            for i in 0..p.len() {
+                if p.kind[i].is_fluid() {
+                    p.p[i] += background;
+                }
+            }
+        }
+    }
+
+    /// Mean number of neighbours (walls included, self excluded) of the fluid particles.
+    pub fn mean_neighbours(&self, p: &Particles<D>) -> f64 {
+        self.lists.mean_neighbours(p)
+    }
+
+    /// The failure of the last step's solves, if one did not converge.
+    pub fn take_failure(&mut self) -> Option<NotConverged> {
+        self.failed.take()
+    }
+
+    /// Sorts by cell and rebuilds lists, densities and factors at the current positions.
+    fn build<K: Kernel<D>>(&mut self, k: &K, p: &mut Particles<D>, grid: &mut CellGrid<D>) {
+        grid.sort(p);
+        self.lists.permute(grid.permutation());
+        self.lists.build(k, p, grid, &self.setup);
+    }
+
+    /// Advances one step (see the module documentation); returns the step size.
+    pub fn step<K: Kernel<D>>(
+        &mut self,
+        k: K,
+        p: &mut Particles<D>,
+        grid: &mut CellGrid<D>,
+    ) -> f64 {
+        let mut stats = Stats::default();
+        viscosity::non_pressure(&self.lists, p, &self.setup);
+        let dt = self.time_step(p);
+        for i in 0..p.len() {
+            if p.kind[i].is_fluid() {
+                let a = p.acc[i];
+                p.vel[i] += a * dt;
+            }
+        }
+        if let Some(ImplicitViscosity::Weiler2018 {
+            tolerance,
+            max_iterations,
+        }) = self.params.viscosity
+        {
+            let (iterations, residual) = self.cg.solve(
+                &self.lists,
+                p,
+                &self.setup,
+                dt,
+                tolerance,
+                max_iterations,
+            );
+            stats.viscosity_iterations = Some(iterations);
+            if residual > tolerance {
+                self.fail("viscosity", iterations, residual, tolerance);
+            }
+        }
+        let params = self.params;
+        // The divergence-free solve holds the fluid against the step's forces with its
+        // pressure (warm-started whole); the density solve corrects the drift (from zero).
+        let (iterations, error) = self.solve(p, dt, pressure::Mode::Divergence);
+        stats.divergence_iterations = iterations;
+        stats.divergence_error = error;
+        if error > params.divergence_tolerance {
+            self.fail("divergence", iterations, error, params.divergence_tolerance);
+        }
+        let (iterations, error) = self.solve(p, dt, pressure::Mode::Density);
+        stats.density_iterations = iterations;
+        stats.density_error = error;
+        if error > params.density_tolerance {
+            self.fail("density", iterations, error, params.density_tolerance);
+        }
+        let domain = self.setup.domain;
+        for i in 0..p.len() {
+            if p.kind[i].is_fluid() {
+                p.pos[i] = domain.wrap(p.pos[i] + p.vel[i] * dt);
+            }
+        }
+        self.build(&k, p, grid);
+        self.stats = stats;
+        dt
+    }
+
+    fn fail(&mut self, solve: &'static str, iterations: u32, error: f64, tolerance: f64) {
+        self.failed.get_or_insert(NotConverged {
+            solve,
+            iterations,
+            error,
+            tolerance,
+        });
+    }
+
+    /// One pressure solve: the warm start, then Jacobi iterations until the mean error is
+    /// at most the tolerance; returns the iterations and the error left. The divergence-free
+    /// solve's pressure is the fluid's (`p.p`), warm-started from the previous step's; the
+    /// density correction starts from zero.
+    fn solve(&mut self, p: &mut Particles<D>, dt: f64, mode: pressure::Mode) -> (u32, f64) {
+        let (tolerance, min_iterations, max_iterations) = match mode {
+            pressure::Mode::Density => (
+                self.params.density_tolerance,
+                MIN_DENSITY_ITERATIONS,
+                self.params.max_density_iterations,
+            ),
+            pressure::Mode::Divergence => (
+                self.params.divergence_tolerance,
+                MIN_DIVERGENCE_ITERATIONS,
+                self.params.max_divergence_iterations,
+            ),
+        };
+        let physical = mode == pressure::Mode::Divergence;
+        let warm = if physical && self.params.warm_start {
+            1.0
+        } else {
+            0.0
+        };
+        let Particles {
+            pos: p_pos,
+            vel,
+            kind,
+            p: fluid_pressure,
+            ..
+        } = p;
+        let mut solve = pressure::Solve {
+            lists: &self.lists,
+            dp: &mut self.dp,
+            extrapolated: &mut self.wall_dp,
+            err: &mut self.err,
+            dt,
+            mode,
+            fluid: self.fluid,
+        };
+        let pres: &mut [f64] = if physical {
+            fluid_pressure
+        } else {
+            &mut self.correction
+        };
+        // The warm start: the previous pressures, applied as the first change from zero (the
+        // walls of the fluid's pressure push with their hydrostatic part even at zero).
+        for (d, x) in solve.dp.iter_mut().zip(pres.iter_mut()) {
+            *d = warm * *x;
+            *x = 0.0;
+        }
+        if physical {
+            solve.extrapolate(pres, kind);
+            solve.apply(pres, vel, kind);
+        }
+        let mut error = solve.residual(pres, vel, kind);
+        let mut iterations = 0;
+        while (error > tolerance || iterations < min_iterations) && iterations < max_iterations {
+            solve.extrapolate(pres, kind);
+            solve.apply(pres, vel, kind);
+            error = solve.residual(pres, vel, kind);
+            iterations += 1;
+        }
+        if std::env::var("DFSPH_DEBUG").is_ok() {
+            let (mut vb, mut vat) = (0.0f64, 0usize);
+            for (i, v) in vel.iter().enumerate() {
+                if v.norm() > vb { vb = v.norm(); vat = i; }
+            }
+            eprintln!("DEBUG {:?} it {iterations} err {error:.2e} max v {vb:.3e} at {:?} v {:?} p {:.3e} c {:.2e}", mode, p_pos[vat], vel[vat], pres[vat], self.lists.sites[vat].c);
+        }
+        (iterations, error)
+    }
+
+    /// The step size by the policy; see the module documentation.
+    fn time_step(&self, p: &Particles<D>) -> f64 {
+        match self.setup.time_step {
+            TimeStep::Fixed { dt } => dt,
+            TimeStep::Cfl {
+                courant,
+                viscous,
+                force,
+                max_dt,
+            } => {
+                let (mut v2, mut a2) = (0.0f64, 0.0f64);
+                for i in 0..p.len() {
+                    if p.kind[i].is_fluid() {
+                        v2 = v2.max(p.vel[i].norm2());
+                        a2 = a2.max(p.acc[i].norm2());
+                    }
+                }
+                let h = self.setup.h;
+                let mut dt = max_dt.unwrap_or(f64::INFINITY);
+                if v2 > 0.0 {
+                    dt = dt.min(courant * h / v2.sqrt());
+                }
+                if a2 > 0.0 {
+                    dt = dt.min(force * (h / a2.sqrt()).sqrt());
+                }
+                if self.setup.explicit_viscosity {
+                    let nu = self.setup.viscosity.iter().cloned().fold(0.0, f64::max);
+                    if nu > 0.0 {
+                        dt = dt.min(viscous * h * h / nu);
+                    }
+                }
+                if dt.is_finite() {
+                    dt
+                } else {
+                    courant * h / self.setup.c0
+                }
+            }
+        }
+    }
+}
+
