@@ -2,13 +2,15 @@
 //! is recorded as `unstable` with its reason and the sweep goes on; Ctrl-C stops every run
 //! cleanly (rows written stay complete, recordings get their footer, the summary marks the
 //! runs `interrupted`). A run whose folder holds a completed result with the same resolved
-//! configuration is skipped unless `force` is set.
+//! configuration is skipped unless `force` is set. With a [`Shard`] only that part of the
+//! runs is run, and `summary.csv`, rebuilt from every run's `result.csv`, also holds the runs
+//! other shards have finished.
 
 use super::definition::{Colouring, RunConfig};
-use super::sweep::render;
+use super::summary::{self, Summary};
 use super::{Experiment, RunSpec};
 use crate::diagnostics::{self, Diagnostics};
-use crate::output::csv::{fmt, read_table, write_table, DiagnosticsWriter};
+use crate::output::csv::{self as table, fmt, write_table, RowWriter};
 use crate::output::rerun as rr;
 use crate::scene::Probe;
 use crate::setup;
@@ -39,70 +41,61 @@ pub struct Options {
     pub connect: Option<String>,
     /// Progress bars (a terminal) or plain lines.
     pub bars: bool,
+    /// Run only this shard of the runs (`--shard K/N`).
+    pub shard: Option<Shard>,
 }
 
-/// Status of a finished run.
+/// Shard `index` of `count` (`--shard K/N`, `0 <= K < N`): a fixed partition of the runs,
+/// the same on every machine. The run ids are sorted (as bytes) and dealt out in turn, the
+/// i-th id to shard `i mod N`, so that neighbouring runs of a sweep (similar costs) go to
+/// different shards.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Status {
-    /// Reached its end.
-    Completed,
-    /// Stopped by the stability monitor.
-    Unstable,
-    /// Stopped by Ctrl-C.
-    Interrupted,
-    /// Failed for another reason (I/O, a panic).
-    Error,
+pub struct Shard {
+    /// K, from 0.
+    pub index: usize,
+    /// N, at least 1.
+    pub count: usize,
 }
 
-impl Status {
-    /// The word used in `summary.csv`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Status::Completed => "completed",
-            Status::Unstable => "unstable",
-            Status::Interrupted => "interrupted",
-            Status::Error => "error",
-        }
+impl Shard {
+    /// The runs of this shard, in run order.
+    pub fn select<'a>(&self, runs: &'a [RunSpec]) -> Vec<&'a RunSpec> {
+        let mut ids: Vec<&str> = runs.iter().map(|r| r.id.as_str()).collect();
+        ids.sort_unstable();
+        runs.iter()
+            .filter(|r| {
+                let position = ids.binary_search(&r.id.as_str()).unwrap_or(0);
+                position % self.count == self.index
+            })
+            .collect()
     }
 }
 
-/// Columns of `summary.csv` after `run_id` and the swept keys.
-pub const SUMMARY_COLUMNS: [&str; 23] = [
-    "scene",
-    "method",
-    "n_particles",
-    "n_fluid",
-    "steps",
-    "sim_time",
-    "wall_time_s",
-    "particle_steps_per_s",
-    "status",
-    "failure_step",
-    "failure_time",
-    "failure_reason",
-    "quick",
-    "final_mean_density_error",
-    "max_mean_density_error",
-    "final_kinetic_energy",
-    "energy_drift",
-    "growth_rate",
-    "time_to_lid",
-    "atwood",
-    "surface_diapirs",
-    "diapir_spacing",
-    "buried_fraction",
-];
+impl std::str::FromStr for Shard {
+    type Err = String;
 
-/// The outcome of one run: its summary values by column.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Outcome {
-    /// Run id.
-    pub id: String,
-    /// Status.
-    pub status: Status,
-    /// Values of [`SUMMARY_COLUMNS`], in order.
-    pub values: Vec<String>,
+    /// `K/N` with `0 <= K < N`.
+    fn from_str(s: &str) -> Result<Shard, String> {
+        let bad = || format!("`{s}` is not a shard K/N with 0 <= K < N (e.g. 0/4)");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (
+            k.trim().parse::<usize>().map_err(|_| bad())?,
+            n.trim().parse::<usize>().map_err(|_| bad())?,
+        );
+        if index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
 }
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+pub use super::summary::{Outcome, Status};
 
 /// A short method label for grouping runs: `pressure/density/integrator` tags.
 pub fn method_label(m: &Method) -> String {
@@ -119,21 +112,28 @@ pub fn method_label(m: &Method) -> String {
     )
 }
 
-/// Runs every run of `exp` and writes the output layout; returns the outcomes in run order.
+/// Runs the runs of `exp` (those of `opts.shard`, or all) and writes the output layout;
+/// `summary.csv` is rebuilt from every run's `result.csv` after each run, so it holds the runs
+/// of other shards too. Returns the outcomes of the runs run or skipped, in run order.
 pub fn run(exp: &Experiment, opts: &Options) -> std::io::Result<Vec<Outcome>> {
     let root = opts.out.join(&exp.header.name);
     std::fs::create_dir_all(root.join("runs"))?;
-    std::fs::write(root.join("experiment.toml"), &exp.text)?;
+    table::write_atomic(&root.join("experiment.toml"), exp.text.as_bytes())?;
+    write_columns(&root)?;
+    let selected = match opts.shard {
+        Some(shard) => shard.select(&exp.runs),
+        None => exp.runs.iter().collect(),
+    };
     let outcomes: Mutex<Vec<Option<Outcome>>> = Mutex::new(vec![None; exp.runs.len()]);
     let mut todo = Vec::new();
-    for spec in &exp.runs {
+    for &spec in &selected {
         match previous(&root, spec, opts) {
             Some(o) => outcomes.lock().unwrap()[spec.index] = Some(o),
             None => todo.push(spec),
         }
     }
-    let skipped = exp.runs.len() - todo.len();
-    let progress = Progress::new(opts.bars, exp.runs.len(), skipped);
+    let skipped = selected.len() - todo.len();
+    let progress = Progress::new(opts.bars, selected.len(), skipped);
     let jobs = opts.jobs.clamp(1, todo.len().max(1));
     let per_run = (opts.threads / jobs).max(1);
     // `jobs` plain threads take runs in order from a shared counter; each runs one at a time
@@ -151,24 +151,24 @@ pub fn run(exp: &Experiment, opts: &Options) -> std::io::Result<Vec<Outcome>> {
                         Ok(pool) => pool.install(|| execute(exp, spec, &root, opts, &progress)),
                         Err(e) => error_outcome(spec, &e.to_string()),
                     };
+                    let dir = root.join("runs").join(&spec.id);
+                    let _ = std::fs::create_dir_all(&dir);
+                    let _ = summary::write_result(&dir, &outcome);
                     progress.finish(&outcome);
-                    let mut all = outcomes.lock().unwrap();
-                    all[spec.index] = Some(outcome);
-                    let done: Vec<&Outcome> = all.iter().flatten().collect();
-                    let _ = write_summary(&root, exp, &done);
+                    outcomes.lock().unwrap()[spec.index] = Some(outcome);
+                    let _ = summary::rebuild(&root, exp);
                 }
             });
         }
     });
     progress.close();
-    let all: Vec<Outcome> = outcomes
+    summary::rebuild(&root, exp)?;
+    Ok(outcomes
         .into_inner()
         .unwrap()
         .into_iter()
         .flatten()
-        .collect();
-    write_summary(&root, exp, &all.iter().collect::<Vec<_>>())?;
-    Ok(all)
+        .collect())
 }
 
 /// The stored outcome of a finished run (completed, or unstable: runs are deterministic, so
@@ -182,65 +182,34 @@ fn previous(root: &Path, spec: &RunSpec, opts: &Options) -> Option<Outcome> {
     if config != toml::to_string(&spec.config).ok()? {
         return None;
     }
-    let (header, rows) = read_table(&dir.join("result.csv")).ok()?;
-    let row = rows.into_iter().next()?;
-    let get = |c: &str| header.iter().position(|h| h == c).map(|i| row[i].clone());
-    let status = match get("status")?.as_str() {
-        "completed" => Status::Completed,
-        "unstable" => Status::Unstable,
-        _ => return None,
+    let outcome = summary::read_result(&dir.join(summary::RESULT_FILE), &spec.id).ok()?;
+    // A run stopped by its wall-time limit may finish on a second try.
+    let finished = match outcome.status {
+        Status::Completed => true,
+        Status::Unstable => !outcome.get("failure_reason").starts_with(WALL_TIME),
+        _ => false,
     };
-    if get("quick")? != opts.quick.to_string() {
-        return None;
-    }
-    let values = SUMMARY_COLUMNS
-        .iter()
-        .map(|c| get(c).unwrap_or_default())
-        .collect();
-    Some(Outcome {
-        id: spec.id.clone(),
-        status,
-        values,
-    })
+    (finished && outcome.get("quick") == opts.quick.to_string()).then_some(outcome)
 }
 
 fn error_outcome(spec: &RunSpec, message: &str) -> Outcome {
-    let mut values = vec![String::new(); SUMMARY_COLUMNS.len()];
-    values[0] = spec.config.scene.tag().into();
-    values[1] = method_label(&spec.config.method);
-    values[8] = Status::Error.as_str().into();
-    values[11] = message.replace(['\n', '\r'], " ");
-    Outcome {
-        id: spec.id.clone(),
-        status: Status::Error,
-        values,
-    }
+    let config = &spec.config;
+    let mut s = Summary::new(
+        config.scene.tag(),
+        &method_label(&config.method),
+        Status::Error,
+    );
+    s.failure_reason = message.into();
+    Outcome::new(&spec.id, &s)
 }
 
-/// Writes `summary.csv` (atomically) from the outcomes known so far, in run order.
-fn write_summary(root: &Path, exp: &Experiment, outcomes: &[&Outcome]) -> std::io::Result<()> {
-    let mut header = vec!["run_id".to_string()];
-    header.extend(exp.swept.iter().cloned());
-    header.extend(SUMMARY_COLUMNS.iter().map(|s| s.to_string()));
-    let rows: Vec<Vec<String>> = outcomes
-        .iter()
-        .filter_map(|o| {
-            let spec = exp.runs.iter().find(|r| r.id == o.id)?;
-            let mut row = vec![o.id.clone()];
-            for key in &exp.swept {
-                let v = spec
-                    .assignments
-                    .iter()
-                    .find(|(k, _)| k == key)
-                    .map(|(_, v)| render(v))
-                    .unwrap_or_default();
-                row.push(v);
-            }
-            row.extend(o.values.iter().cloned());
-            Some(row)
-        })
-        .collect();
-    write_table(&root.join("summary.csv"), &header, &rows)
+/// Writes `columns.csv`: the type, unit and definition of every column of `diagnostics.csv`
+/// and `summary.csv` (`result.csv` has the summary's columns), for the analysis.
+fn write_columns(root: &Path) -> std::io::Result<()> {
+    let mut rows = table::describe("diagnostics.csv", diagnostics::COLUMNS);
+    rows.extend(table::describe("summary.csv", summary::COLUMNS));
+    let header = table::DESCRIBE_HEADER.map(String::from);
+    write_table(&root.join("columns.csv"), &header, &rows)
 }
 
 /// Executes one run; never panics out (a panic becomes an `error` outcome).
@@ -252,6 +221,8 @@ fn execute(
     progress: &Progress,
 ) -> Outcome {
     let dir = root.join("runs").join(&spec.id);
+    // The run is redone: its earlier result no longer stands (nor counts in the summary).
+    let _ = std::fs::remove_file(dir.join(summary::RESULT_FILE));
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         simulate(exp, spec, &dir, opts, progress)
     }));
@@ -267,12 +238,6 @@ fn execute(
             error_outcome(spec, &format!("panic: {msg}"))
         }
     };
-    let mut header = vec!["run_id".to_string()];
-    header.extend(SUMMARY_COLUMNS.iter().map(|s| s.to_string()));
-    let mut row = vec![outcome.id.clone()];
-    row.extend(outcome.values.iter().cloned());
-    let _ = std::fs::create_dir_all(&dir);
-    let _ = write_table(&dir.join("result.csv"), &header, &[row]);
     outcome
 }
 
@@ -318,6 +283,10 @@ fn simulate(
     progress: &Progress,
 ) -> std::io::Result<Outcome> {
     let cfg: &RunConfig = &spec.config;
+    let watch = Watch {
+        begun: Instant::now(),
+        limit: cfg.run.max_wall_time,
+    };
     std::fs::create_dir_all(dir)?;
     let config_text = toml::to_string(cfg).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("config.toml"), &config_text)?;
@@ -329,7 +298,7 @@ fn simulate(
         cfg.run.seed,
     );
     let n_kinds = setup.sim.params.rest_density.len();
-    let mut diag_out = DiagnosticsWriter::create(&dir.join("diagnostics.csv"))?;
+    let mut diag_out = RowWriter::create(&dir.join("diagnostics.csv"), diagnostics::COLUMNS)?;
     let logged: Vec<&str> = LOGGED
         .iter()
         .copied()
@@ -386,7 +355,8 @@ fn simulate(
     let mut max_err = 0.0f64;
     let mut growth = Vec::new();
     let mut record = |sim: &crate::sim::step::Simulation<2>, last: &mut Diagnostics| {
-        let d = diagnostics::measure(sim, &setup.probe);
+        let mut d = diagnostics::measure(sim, &setup.probe);
+        d.wall_time = start.elapsed().as_secs_f64();
         max_err = max_err.max(d.mean_density_error);
         if let Some(h) = d.interface_max {
             growth.push((d.time, h));
@@ -398,7 +368,7 @@ fn simulate(
                 .collect();
             let _ = s.log_diagnostics(d.step, d.time, &values);
         }
-        let r = diag_out.write(&d, start.elapsed().as_secs_f64());
+        let r = diag_out.write(&d);
         if first.is_none() {
             first = Some(d.clone());
         }
@@ -430,7 +400,13 @@ fn simulate(
         }
         if let Err(f) = setup.sim.advance() {
             status = Status::Unstable;
-            failure = Some(f);
+            failure = Some((f.step, f.time, f.reason.to_string()));
+            break;
+        }
+        let sim = &setup.sim;
+        if let Some(reason) = watch.check(sim.step, sim.time, end_time, max_steps) {
+            status = Status::Unstable;
+            failure = Some((sim.step, sim.time, reason));
             break;
         }
         progress.tick(spec, &setup.sim, end_time, max_steps);
@@ -443,14 +419,6 @@ fn simulate(
         s.close().map_err(std::io::Error::other)?;
     }
     let sim = &setup.sim;
-    let first = first.unwrap_or_default();
-    let e0 = first.kinetic_energy + first.potential_energy + first.internal_energy;
-    let e1 = last.kinetic_energy + last.potential_energy + last.internal_energy;
-    let drift = if sim.time > 0.0 && e0 != 0.0 {
-        (e1 - e0) / e0.abs() / sim.time
-    } else {
-        0.0
-    };
     let (growth_rate, time_to_lid, atwood) = match setup.probe {
         Probe::Interface { y0, top, .. } | Probe::Surface { y0, top, .. } => {
             let rho = &sim.params.rest_density;
@@ -460,44 +428,78 @@ fn simulate(
         }
         _ => (None, None, None),
     };
-    let opt = |x: Option<f64>| x.map(fmt).unwrap_or_default();
-    let steps = sim.step;
-    let values = vec![
-        cfg.scene.tag().to_string(),
-        method_label(&cfg.method),
-        sim.particles.len().to_string(),
-        setup.n_fluid.to_string(),
-        steps.to_string(),
-        fmt(sim.time),
-        fmt(wall),
-        fmt(setup.n_fluid as f64 * steps as f64 / wall.max(1e-9)),
-        status.as_str().into(),
-        failure
-            .as_ref()
-            .map(|f| f.step.to_string())
-            .unwrap_or_default(),
-        opt(failure.as_ref().map(|f| f.time)),
-        failure
-            .as_ref()
-            .map(|f| f.reason.to_string())
-            .unwrap_or_default(),
-        opts.quick.to_string(),
-        fmt(last.mean_density_error),
-        fmt(max_err),
-        fmt(last.kinetic_energy),
-        fmt(drift),
-        opt(growth_rate),
-        opt(time_to_lid),
-        opt(atwood),
-        opt(last.surface_diapirs),
-        opt(last.diapir_spacing),
-        opt(last.buried_fraction),
-    ];
-    Ok(Outcome {
-        id: spec.id.clone(),
-        status,
-        values,
-    })
+    let mut s = Summary::new(cfg.scene.tag(), &method_label(&cfg.method), status);
+    s.n_particles = Some(sim.particles.len());
+    s.n_fluid = Some(setup.n_fluid);
+    s.steps = Some(sim.step);
+    s.sim_time = Some(sim.time);
+    s.wall_time_s = Some(wall);
+    if let Some((step, time, reason)) = failure {
+        s.failure_step = Some(step);
+        s.failure_time = Some(time);
+        s.failure_reason = reason;
+    }
+    s.quick = Some(opts.quick);
+    s.first = first;
+    s.last = Some(last);
+    s.max_mean_density_error = Some(max_err);
+    s.growth_rate = growth_rate;
+    s.time_to_lid = time_to_lid;
+    s.atwood = atwood;
+    Ok(Outcome::new(&spec.id, &s))
+}
+
+/// The tag of a run stopped by its wall-time limit (`failure_reason = "wall_time: ..."`).
+pub const WALL_TIME: &str = "wall_time";
+
+/// The wall-clock watch of a run, from the start of its set-up: `run.max_wall_time`, and the
+/// pace of the run so far.
+struct Watch {
+    begun: Instant,
+    /// `run.max_wall_time` (s).
+    limit: f64,
+}
+
+impl Watch {
+    /// Why the run must stop after `step` steps at simulated time `time`, if it must: it has
+    /// run longer than the limit; or, once it has run a tenth of the limit (at most ten
+    /// minutes), the share of its end reached so far (time over `end_time` or steps over
+    /// `max_steps`, whichever is nearer) shows that it would take more than twice the limit.
+    fn check(
+        &self,
+        step: u64,
+        time: f64,
+        end_time: Option<f64>,
+        max_steps: Option<u64>,
+    ) -> Option<String> {
+        let elapsed = self.begun.elapsed().as_secs_f64();
+        let rate = step as f64 / elapsed.max(1e-9);
+        if elapsed > self.limit {
+            return Some(format!(
+                "{WALL_TIME}: the run passed run.max_wall_time = {} s at step {step}, t = {} s \
+                 ({rate:.3} steps/s)",
+                self.limit,
+                fmt(time)
+            ));
+        }
+        if elapsed < (0.1 * self.limit).min(600.0) {
+            return None;
+        }
+        let done = end_time
+            .map_or(0.0, |t| time / t)
+            .max(max_steps.map_or(0.0, |s| step as f64 / s as f64));
+        let projected = elapsed / done;
+        (projected > 2.0 * self.limit).then(|| {
+            format!(
+                "{WALL_TIME}: at its pace so far ({rate:.3} steps/s, {:.3} % of the run in \
+                 {elapsed:.1} s) the run would take about {projected:.3e} s, more than twice \
+                 run.max_wall_time = {} s (stopped at step {step}, t = {} s)",
+                100.0 * done,
+                self.limit,
+                fmt(time)
+            )
+        })
+    }
 }
 
 /// True when diagnostic `name` is defined for the scene's probe.
@@ -676,7 +678,7 @@ impl Progress {
     fn finish(&self, o: &Outcome) {
         let mut done = self.done.lock().unwrap();
         *done += 1;
-        let reason = &o.values[11];
+        let reason = o.get("failure_reason");
         let line = format!(
             "[{}/{}] {}: {}{}",
             *done,

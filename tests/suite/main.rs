@@ -1,10 +1,13 @@
 //! The integration tests, one binary made of modules.
 
 mod analysis;
+mod analysis_inputs;
 mod bench;
 mod charts_common;
 mod conservation;
+mod contracts;
 mod definitions;
+mod degenerate;
 mod determinism;
 mod downbuilding;
 mod experiments;
@@ -13,11 +16,14 @@ mod hydrostatic;
 mod interrupt;
 mod kernels;
 mod neighbours;
+mod parser;
 mod recordings;
 mod rerun_files;
 mod resume;
 mod runs;
 mod scenes;
+mod shards;
+mod slurm;
 mod stokes;
 mod sweeps;
 mod validation;

@@ -53,7 +53,8 @@
 //!   the compression the solver leaves (Bender & Koschier measure it so).
 //!
 //! Time step: `dt = min(C h / |v|_max, C_f sqrt(h / |a|_max), C_ν h² / ν, max_dt)` with
-//! `method.time_step = { cfl = { courant = C, force = C_f, viscous = C_ν, max_dt } }`, `a`
+//! `method.time_step = { cfl = { courant = C, force = C_f, viscous = C_ν, max_dt } }` (or
+//! a fixed step), `a`
 //! the non-pressure acceleration and the viscous limit only with an explicit viscosity: no
 //! sound speed enters.
 
@@ -64,7 +65,9 @@ mod viscosity;
 use super::domain::Domain;
 use super::eos::EquationOfState;
 use super::kernel::Kernel;
-use super::method::{optional_tag, TimeStep};
+use super::integrate::time_step::Cfl;
+use super::method::{optional_tag, Method, Viscosity};
+use super::step::Params;
 use super::neighbours::CellGrid;
 use super::particles::Particles;
 use super::stability::Reason;
@@ -225,13 +228,27 @@ pub struct Setup<const D: usize> {
     pub rest_density: Vec<f64>,
     /// Kinematic viscosity of each fluid kind (m^2/s).
     pub viscosity: Vec<f64>,
-    /// The time-step policy.
-    pub time_step: TimeStep,
     /// Apply Morris et al.'s (1997) viscosity explicitly (`method.viscosity = "morris1997"`).
     pub explicit_viscosity: bool,
     /// A speed that bounds the step of a fluid at rest without body forces (m/s): the
     /// reference sound speed.
     pub c0: f64,
+}
+
+impl<const D: usize> Setup<D> {
+    /// The setup of a simulation's method and numbers.
+    pub fn new(method: &Method, params: &Params<D>, domain: Domain<D>) -> Self {
+        Setup {
+            gravity: params.gravity,
+            h: params.h,
+            spacing: params.spacing,
+            domain,
+            rest_density: params.rest_density.clone(),
+            viscosity: params.viscosity.clone(),
+            explicit_viscosity: matches!(method.viscosity, Some(Viscosity::Morris1997(_))),
+            c0: params.c0,
+        }
+    }
 }
 
 /// Cost and convergence of the last step's solves.
@@ -373,16 +390,22 @@ impl<const D: usize> Solver<D> {
         self.lists.build(k, p, grid, &self.setup);
     }
 
-    /// Advances one step (see the module documentation); returns the step size.
+    /// The non-pressure accelerations at the current state into `p.acc` (step 1 of the
+    /// module documentation), from which [`Solver::cfl`] sizes the step.
+    pub fn prepare(&self, p: &mut Particles<D>) {
+        viscosity::non_pressure(&self.lists, p, &self.setup);
+    }
+
+    /// Advances one step of size `dt` after [`Solver::prepare`] (see the module
+    /// documentation).
     pub fn step<K: Kernel<D>>(
         &mut self,
         k: K,
         p: &mut Particles<D>,
         grid: &mut CellGrid<D>,
-    ) -> f64 {
+        dt: f64,
+    ) {
         let mut stats = Stats::default();
-        viscosity::non_pressure(&self.lists, p, &self.setup);
-        let dt = self.time_step(p);
         for i in 0..p.len() {
             if p.kind[i].is_fluid() {
                 let a = p.acc[i];
@@ -430,7 +453,6 @@ impl<const D: usize> Solver<D> {
         }
         self.build(&k, p, grid);
         self.stats = stats;
-        dt
     }
 
     fn fail(&mut self, solve: &'static str, iterations: u32, error: f64, tolerance: f64) {
@@ -466,7 +488,6 @@ impl<const D: usize> Solver<D> {
             0.0
         };
         let Particles {
-            pos: p_pos,
             vel,
             kind,
             p: fluid_pressure,
@@ -504,54 +525,38 @@ impl<const D: usize> Solver<D> {
             error = solve.residual(pres, vel, kind);
             iterations += 1;
         }
-        if std::env::var("DFSPH_DEBUG").is_ok() {
-            let (mut vb, mut vat) = (0.0f64, 0usize);
-            for (i, v) in vel.iter().enumerate() {
-                if v.norm() > vb { vb = v.norm(); vat = i; }
-            }
-            eprintln!("DEBUG {:?} it {iterations} err {error:.2e} max v {vb:.3e} at {:?} v {:?} p {:.3e} c {:.2e}", mode, p_pos[vat], vel[vat], pres[vat], self.lists.sites[vat].c);
-        }
         (iterations, error)
     }
 
-    /// The step size by the policy; see the module documentation.
-    fn time_step(&self, p: &Particles<D>) -> f64 {
-        match self.setup.time_step {
-            TimeStep::Fixed { dt } => dt,
-            TimeStep::Cfl {
-                courant,
-                viscous,
-                force,
-                max_dt,
-            } => {
-                let (mut v2, mut a2) = (0.0f64, 0.0f64);
-                for i in 0..p.len() {
-                    if p.kind[i].is_fluid() {
-                        v2 = v2.max(p.vel[i].norm2());
-                        a2 = a2.max(p.acc[i].norm2());
-                    }
-                }
-                let h = self.setup.h;
-                let mut dt = max_dt.unwrap_or(f64::INFINITY);
-                if v2 > 0.0 {
-                    dt = dt.min(courant * h / v2.sqrt());
-                }
-                if a2 > 0.0 {
-                    dt = dt.min(force * (h / a2.sqrt()).sqrt());
-                }
-                if self.setup.explicit_viscosity {
-                    let nu = self.setup.viscosity.iter().cloned().fold(0.0, f64::max);
-                    if nu > 0.0 {
-                        dt = dt.min(viscous * h * h / nu);
-                    }
-                }
-                if dt.is_finite() {
-                    dt
-                } else {
-                    courant * h / self.setup.c0
-                }
+    /// The CFL step, `min(C h / |v|_max, C_f sqrt(h / |a|_max), C_ν h² / ν, max_dt)` from
+    /// the velocities and the accelerations of [`Solver::prepare`] (the viscous limit only
+    /// with an explicit viscosity); a fluid at rest without forces takes `C h / c0`.
+    pub fn cfl(&self, p: &Particles<D>, cfl: &Cfl) -> f64 {
+        let (mut v2, mut a2) = (0.0f64, 0.0f64);
+        for i in 0..p.len() {
+            if p.kind[i].is_fluid() {
+                v2 = v2.max(p.vel[i].norm2());
+                a2 = a2.max(p.acc[i].norm2());
             }
+        }
+        let h = self.setup.h;
+        let mut dt = cfl.max_dt.unwrap_or(f64::INFINITY);
+        if v2 > 0.0 {
+            dt = dt.min(cfl.courant * h / v2.sqrt());
+        }
+        if a2 > 0.0 {
+            dt = dt.min(cfl.force * (h / a2.sqrt()).sqrt());
+        }
+        if self.setup.explicit_viscosity {
+            let nu = self.setup.viscosity.iter().cloned().fold(0.0, f64::max);
+            if nu > 0.0 {
+                dt = dt.min(cfl.viscous * h * h / nu);
+            }
+        }
+        if dt.is_finite() {
+            dt
+        } else {
+            cfl.courant * h / self.setup.c0
         }
     }
 }
-
