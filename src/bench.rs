@@ -13,7 +13,8 @@
 //!   (the report measured the cell list 5x faster);
 //! - `wcsph` with a recording (frame every 50 steps) against without, twice, alternating;
 //! - `standard`: the dam break at spacing 0.01 m (about 20,000 fluid particles; 0.04 m with
-//!   `--quick`) with WCSPH on 2 threads from rest to t = 0.3 s: `sim_seconds_per_hour`, the
+//!   `--quick`) with WCSPH, and with DFSPH (`method = "dfsph"`, [`DFSPH`]), on 2 threads from
+//!   rest to t = 0.3 s: `sim_seconds_per_hour`, the
 //!   figure that compares explicit and implicit solvers, and `front_rms_error`, the surge
 //!   front against Martin & Moyce (1952) at their points up to the time reached (as
 //!   `sphlab validate` measures it).
@@ -227,6 +228,14 @@ pub struct StokesCost {
 /// vrms of van Keken case 1a at t = 0 by linear theory (`analysis/van_keken_linear.py`).
 const VRMS_LINEAR: f64 = 1.853027e-4;
 
+/// DFSPH as `validation/dam_break.toml` runs it: the default tolerances, a support of two
+/// spacings (`h = dx`, as SPlisHSPlasH's), Courant number 0.4 and steps of at most 1 ms.
+const DFSPH: &str = r#"
+integrator = "dfsph"
+h_factor = 1.0
+time_step = { cfl = { courant = 0.4, max_dt = 0.001 } }
+"#;
+
 const WCSPH: &str = r#"
 kernel = "wendland_c2"
 h_factor = 1.3
@@ -372,9 +381,10 @@ fn time_steps(
     })
 }
 
-/// The standard dam break at `spacing` with WCSPH on 2 threads, from rest to `end` s: the
-/// whole run is timed (the surge front is measured every 20 steps, outside the timing).
-fn standard(spacing: f64, end: f64) -> Row {
+/// The standard dam break at `spacing` with the method `definition` (labelled `label`) on 2
+/// threads, from rest to `end` s: the whole run is timed (the surge front is measured every
+/// 20 steps, outside the timing).
+fn standard(label: &str, definition: &str, spacing: f64, end: f64) -> Row {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(2)
         .build()
@@ -383,7 +393,7 @@ fn standard(spacing: f64, end: f64) -> Row {
         let scene: Scene = toml::from_str(&format!("kind = \"dam_break\"\nspacing = {spacing}"))
             .expect("scene parses");
         let physics = Physics::default();
-        let mut s = setup::build(&scene, &method(WCSPH), &physics, &Limits::default(), 1);
+        let mut s = setup::build(&scene, &method(definition), &physics, &Limits::default(), 1);
         let a = scene.length();
         let g = physics.gravity[1].abs();
         let mut front = Vec::new();
@@ -403,7 +413,7 @@ fn standard(spacing: f64, end: f64) -> Row {
         }
         let reference = reference::points(reference::MARTIN_MOYCE_FRONT, "T", "Z");
         Row {
-            method: "wcsph".into(),
+            method: label.into(),
             n_particles: s.sim.particles.len(),
             n_fluid: s.n_fluid,
             threads: 2,
@@ -603,7 +613,9 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
         let _ = std::fs::remove_file(&tmp);
     }
     if wanted("standard") {
-        rows.push(standard(if quick { 0.04 } else { 0.01 }, 0.3));
+        let spacing = if quick { 0.04 } else { 0.01 };
+        rows.push(standard("wcsph", WCSPH, spacing, 0.3));
+        rows.push(standard("dfsph", DFSPH, spacing, 0.3));
         eprintln!("bench: standard dam break done");
     }
     let per_height: &[usize] = if quick { &[20, 30] } else { &[20, 40, 60, 80] };

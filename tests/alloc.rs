@@ -1,6 +1,6 @@
 //! A warm simulation step allocates nothing: a counting global allocator (which needs a test
-//! binary of its own) counts heap allocations during steps after a warm-up, for WCSPH and the
-//! report's method, on 1 and 2 threads.
+//! binary of its own) counts heap allocations during steps after a warm-up, for WCSPH, the
+//! report's method and DFSPH, on 1 and 2 threads.
 
 use sphlab::physics::Physics;
 use sphlab::scene::Scene;
@@ -53,6 +53,11 @@ integrator = "forward_euler"
 time_step = { fixed = { dt = 1e-5 } }
 "#;
 
+const DFSPH: &str = r#"
+integrator = "dfsph"
+time_step = { cfl = { courant = 0.4 } }
+"#;
+
 fn allocations_in_warm_steps(method: &str, threads: usize) -> usize {
     let scene: Scene = toml::from_str("kind = \"dam_break\"\nspacing = 0.05").unwrap();
     let method: Method = toml::from_str(method).unwrap();
@@ -92,7 +97,7 @@ fn warm_steps_allocate_nothing() {
     let v: Vec<u64> = Vec::with_capacity(16);
     COUNTING.store(false, Ordering::SeqCst);
     assert!(ALLOCATIONS.load(Ordering::SeqCst) >= 1 && v.capacity() >= 16);
-    for (name, method) in [("wcsph", WCSPH), ("report", REPORT)] {
+    for (name, method) in [("wcsph", WCSPH), ("report", REPORT), ("dfsph", DFSPH)] {
         for threads in [1, 2] {
             let n = allocations_in_warm_steps(method, threads);
             assert_eq!(

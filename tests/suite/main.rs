@@ -9,6 +9,7 @@ mod contracts;
 mod definitions;
 mod degenerate;
 mod determinism;
+mod dfsph;
 mod downbuilding;
 mod experiments;
 mod harness;

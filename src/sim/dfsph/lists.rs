@@ -27,11 +27,9 @@ const WAVE_SAMPLES: usize = 48;
 pub(super) struct Site {
     /// `C_i = Σ_j V_j W_ij - 1`.
     pub c: f64,
-    /// The Jacobi factor `α_i` of the density solve (see the module documentation); 0 for a
+    /// The Jacobi factor `α_i` of both solves (see the module documentation); 0 for a
     /// particle alone.
     pub alpha: f64,
-    /// The Jacobi factor of the divergence-free solve.
-    pub alpha_divergence: f64,
     /// The divergence constraint is active.
     pub active: bool,
 }
@@ -57,12 +55,10 @@ pub(super) struct Lists<const D: usize> {
     pub walls: Vec<u32>,
     pub nbr: Vec<u32>,
     pub grad: Vec<Vector<D>>,
-    /// For the slots of a particle whose pressure is extrapolated (a wall, or a fluid
-    /// particle without an active divergence constraint), the Shepard weights
-    /// `W_ef / Σ_f W_ef` over its active fluid neighbours `f` (0 for the others); for other
-    /// particles the kernel values.
+    /// For the slots of a wall particle, the Shepard weights `W_bf / Σ_f W_bf` over its
+    /// fluid neighbours `f`; for a fluid particle the kernel values.
     pub shepard: Vec<f64>,
-    /// For an extrapolated particle `e`, `Σ_f W_ef ρ0_f g·(x_e - x_f) / Σ_f W_ef`.
+    /// For a wall particle `b`, `Σ_f W_bf ρ0_f g·(x_b - x_f) / Σ_f W_bf` (Adami et al. 2012).
     pub hydrostatic: Vec<f64>,
     pub sites: Vec<Site>,
     scratch: Vec<f64>,
@@ -184,21 +180,23 @@ impl<const D: usize> Lists<D> {
         self.count = vec![0; n];
         self.walls = vec![0; n];
         self.inertia = vec![0.0; n];
-        self.hydrostatic = vec![0.0; n];
         self.sites = vec![Site::default(); n];
         self.scratch = vec![0.0; n];
         self.nbr = vec![0; n * self.stride];
         self.grad = vec![Vector::ZERO; n * self.stride];
         self.shepard = vec![0.0; n * self.stride];
+        self.hydrostatic = vec![0.0; n];
     }
 
     /// After a sort by `perm` (new index `n` holds old index `perm[n]`): permutes the
-    /// volumes.
-    pub fn permute(&mut self, perm: &[u32]) {
-        self.scratch.clear();
-        self.scratch
-            .extend(perm.iter().map(|&old| self.vol[old as usize]));
-        std::mem::swap(&mut self.vol, &mut self.scratch);
+    /// volumes and `other`, a per-particle quantity of the solver.
+    pub fn permute(&mut self, perm: &[u32], other: &mut Vec<f64>) {
+        for values in [&mut self.vol, other] {
+            self.scratch.clear();
+            self.scratch
+                .extend(perm.iter().map(|&old| values[old as usize]));
+            std::mem::swap(values, &mut self.scratch);
+        }
     }
 
     /// Builds the lists, sites and densities at the current (sorted) positions.
@@ -303,16 +301,10 @@ impl<const D: usize> Lists<D> {
                 site.c = sum_w - 1.0;
                 // 1/α_i = κ V_i ((G_i + S_i)·(G_i + 2 S_i)/m_i + Σ_f V_f² |∇W_if|²/m_f): a
                 // wall particle's pressure counted as following the particle's (mirrored).
-                // In the difference form a particle's own pressure moves it towards its
-                // neighbours, `-(G_i + S_i)·G_i/m_i`: where that takes more than a quarter of
-                // the neighbours' term (a neighbourhood cut by a free surface) the particle
-                // has no divergence constraint and its pressure is extrapolated.
                 let own = (g + wall_g).dot(g + wall_g * 2.0).max(0.0) / inertia[i];
-                let toward = (g + wall_g).dot(g) / inertia[i];
-                let inverse = |d: f64| if d > 0.0 { 1.0 / (kappa * vol[i] * d) } else { 0.0 };
-                site.alpha = inverse(own + sq);
-                site.alpha_divergence = inverse(sq);
-                site.active = sum_w >= ACTIVE_FRACTION && toward < 0.25 * sq;
+                let d = own + sq;
+                site.alpha = if d > 0.0 { 1.0 / (kappa * vol[i] * d) } else { 0.0 };
+                site.active = sum_w >= ACTIVE_FRACTION;
             });
         self.count
             .iter()
@@ -322,41 +314,32 @@ impl<const D: usize> Lists<D> {
             .unwrap_or(0)
     }
 
-    /// The Shepard weights and hydrostatic terms of the particles whose pressure is
-    /// extrapolated (walls and fluid particles without an active divergence constraint),
-    /// over their active fluid neighbours.
+    /// The Shepard weights and hydrostatic terms of the wall particles over their fluid
+    /// neighbours, for the extrapolated wall pressure of the density solve.
     fn extrapolation(&mut self, p: &Particles<D>, setup: &Setup<D>) {
         let stride = self.stride;
         let (pos, kind) = (&p.pos[..], &p.kind[..]);
-        let (count, nbr, sites) = (&self.count[..], &self.nbr[..], &self.sites[..]);
+        let (count, nbr) = (&self.count[..], &self.nbr[..]);
         let (gravity, rest, domain) = (setup.gravity, &setup.rest_density[..], &setup.domain);
         self.hydrostatic
             .par_iter_mut()
             .zip(self.shepard.par_chunks_mut(stride))
             .enumerate()
             .with_min_len(MIN_CHUNK)
-            .for_each(|(e, (hydrostatic, shepard))| {
+            .for_each(|(b, (hydrostatic, shepard))| {
                 *hydrostatic = 0.0;
-                if kind[e].is_fluid() && sites[e].active {
+                if kind[b].is_fluid() {
                     return;
                 }
-                let base = e * stride;
+                let slots = &mut shepard[..count[b] as usize];
                 let (mut sum, mut hyd) = (0.0, 0.0);
-                for (s, w) in shepard[..count[e] as usize].iter_mut().enumerate() {
-                    let f = nbr[base + s] as usize;
-                    if sites[f].active {
-                        sum += *w;
-                        hyd += *w
-                            * rest[kind[f].index()]
-                            * gravity.dot(domain.delta(pos[e], pos[f]));
-                    } else {
-                        *w = 0.0;
-                    }
+                for (s, w) in slots.iter().enumerate() {
+                    let f = nbr[b * stride + s] as usize;
+                    sum += *w;
+                    hyd += *w * rest[kind[f].index()] * gravity.dot(domain.delta(pos[b], pos[f]));
                 }
                 if sum > 0.0 {
-                    shepard[..count[e] as usize]
-                        .iter_mut()
-                        .for_each(|w| *w /= sum);
+                    slots.iter_mut().for_each(|w| *w /= sum);
                     *hydrostatic = hyd / sum;
                 }
             });

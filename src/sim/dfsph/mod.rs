@@ -63,7 +63,6 @@ mod pressure;
 mod viscosity;
 
 use super::domain::Domain;
-use super::eos::EquationOfState;
 use super::kernel::Kernel;
 use super::integrate::time_step::Cfl;
 use super::method::{optional_tag, Method, Viscosity};
@@ -106,12 +105,18 @@ pub struct Dfsph {
     #[serde(default = "default_divergence_tolerance")]
     pub divergence_tolerance: f64,
     /// Most iterations of the constant-density solve in a step; default 100. A solve that
-    /// has not reached its tolerance by then ends the run as unstable.
+    /// has not reached its tolerance by then goes on from its pressure in the next step (the
+    /// warm start), as SPlisHSPlasH's does; see `max_unconverged_steps`.
     #[serde(default = "default_iterations")]
     pub max_density_iterations: u32,
     /// Most iterations of the divergence-free solve in a step; default 100 (as above).
     #[serde(default = "default_iterations")]
     pub max_divergence_iterations: u32,
+    /// A run ends as unstable (`solver_failed`, naming the solve, its error and tolerance)
+    /// when a solve misses its tolerance at its iteration cap in more than this many
+    /// consecutive steps; default 20.
+    #[serde(default = "default_unconverged")]
+    pub max_unconverged_steps: u32,
     /// Start each solve from the pressures of the previous step; default true.
     #[serde(default = "yes")]
     pub warm_start: bool,
@@ -153,6 +158,9 @@ fn default_divergence_tolerance() -> f64 {
 fn default_iterations() -> u32 {
     100
 }
+fn default_unconverged() -> u32 {
+    20
+}
 fn default_viscosity_tolerance() -> f64 {
     1e-4
 }
@@ -170,6 +178,7 @@ impl Default for Dfsph {
             divergence_tolerance: default_divergence_tolerance(),
             max_density_iterations: default_iterations(),
             max_divergence_iterations: default_iterations(),
+            max_unconverged_steps: default_unconverged(),
             warm_start: true,
             viscosity: None,
         }
@@ -251,6 +260,42 @@ impl<const D: usize> Setup<D> {
     }
 }
 
+/// The weight of the fluid above each fluid particle, `p_i = |g| Σ_j ρ0_j dx (1 - δ_ij/2)`
+/// over the fluid particles `j` in the same column (across gravity, one spacing wide) at or
+/// above it along `-g`: the still-water pressure of a column at rest, for one fluid or
+/// layers of several. Walls are 0.
+fn still_water<const D: usize>(p: &mut Particles<D>, setup: &Setup<D>) {
+    let g = setup.gravity.norm();
+    let dx = setup.spacing;
+    let up = if g > 0.0 {
+        setup.gravity * (-1.0 / g)
+    } else {
+        Vector::ZERO
+    };
+    // (column key, height, weight of one particle, index), sorted by column then height.
+    let mut order: Vec<(Vec<i64>, f64, f64, usize)> = (0..p.len())
+        .filter(|&i| p.kind[i].is_fluid())
+        .map(|i| {
+            let x = p.pos[i];
+            let height = x.dot(up);
+            let across = x - up * height;
+            let key = (0..D).map(|a| (across[a] / dx).round() as i64).collect();
+            let weight = setup.rest_density[p.kind[i].index()] * g * dx;
+            (key, height, weight, i)
+        })
+        .collect();
+    order.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    p.p.iter_mut().for_each(|x| *x = 0.0);
+    let mut above = 0.0;
+    for (n, (key, _, weight, i)) in order.iter().enumerate() {
+        if n == 0 || order[n - 1].0 != *key {
+            above = 0.0;
+        }
+        p.p[*i] = above + 0.5 * weight;
+        above += weight;
+    }
+}
+
 /// Cost and convergence of the last step's solves.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Stats {
@@ -298,10 +343,11 @@ pub struct Solver<const D: usize> {
     params: Dfsph,
     setup: Setup<D>,
     lists: Lists<D>,
-    /// Pressure of the density correction (Pa), from zero each step.
-    correction: Vec<f64>,
+    /// Pressure of the divergence-free solve (Pa), kept for its warm start.
+    divergence_pressure: Vec<f64>,
     /// Pressure change of the current iteration (Pa), fluid and walls.
     dp: Vec<f64>,
+    /// Extrapolated wall pressure changes of the current iteration (Pa).
     wall_dp: Vec<f64>,
     /// Per-particle error of the current iteration, summed in index order.
     err: Vec<f64>,
@@ -311,6 +357,9 @@ pub struct Solver<const D: usize> {
     /// Statistics of the last step.
     pub stats: Stats,
     failed: Option<NotConverged>,
+    /// Consecutive steps in which the density and the divergence-free solve missed their
+    /// tolerance.
+    misses: [u32; 2],
 }
 
 impl<const D: usize> Solver<D> {
@@ -320,7 +369,7 @@ impl<const D: usize> Solver<D> {
             params,
             setup,
             lists: Lists::default(),
-            correction: Vec::new(),
+            divergence_pressure: Vec::new(),
             dp: Vec::new(),
             wall_dp: Vec::new(),
             err: Vec::new(),
@@ -328,30 +377,20 @@ impl<const D: usize> Solver<D> {
             fluid: 0,
             stats: Stats::default(),
             failed: None,
+            misses: [0; 2],
         }
     }
 
     /// Prepares the first step: the wall volumes, the lists and densities at the initial
-    /// positions, and the initial pressure `p = p_eos(ρ)` of the fluid from the scene's
-    /// initial density (its hydrostatic pressure).
-    pub fn start<K: Kernel<D>>(
-        &mut self,
-        k: K,
-        p: &mut Particles<D>,
-        grid: &mut CellGrid<D>,
-        eos: &EquationOfState,
-    ) {
+    /// positions, and the initial pressure, the weight of the fluid above each particle
+    /// ([`still_water`]): the constant-density solve is warm-started from it, so a column
+    /// at rest is near its equilibrium from the first step (a Jacobi iteration from zero
+    /// would need of the order of the column's height in particles squared iterations).
+    pub fn start<K: Kernel<D>>(&mut self, k: K, p: &mut Particles<D>, grid: &mut CellGrid<D>) {
         let n = p.len();
-        for i in 0..n {
-            p.p[i] = if p.kind[i].is_fluid() {
-                let rho0 = self.setup.rest_density[p.kind[i].index()];
-                eos.pressure(p.rho[i], rho0).max(0.0)
-            } else {
-                0.0
-            };
-        }
+        still_water(p, &self.setup);
         self.fluid = p.n_fluid();
-        self.correction = vec![0.0; n];
+        self.divergence_pressure = vec![0.0; n];
         self.dp = vec![0.0; n];
         self.wall_dp = vec![0.0; n];
         self.err = vec![0.0; n];
@@ -386,7 +425,8 @@ impl<const D: usize> Solver<D> {
     /// Sorts by cell and rebuilds lists, densities and factors at the current positions.
     fn build<K: Kernel<D>>(&mut self, k: &K, p: &mut Particles<D>, grid: &mut CellGrid<D>) {
         grid.sort(p);
-        self.lists.permute(grid.permutation());
+        self.lists
+            .permute(grid.permutation(), &mut self.divergence_pressure);
         self.lists.build(k, p, grid, &self.setup);
     }
 
@@ -431,18 +471,11 @@ impl<const D: usize> Solver<D> {
             }
         }
         let params = self.params;
-        // The divergence-free solve holds the fluid against the step's forces with its
-        // pressure (warm-started whole); the density solve corrects the drift (from zero).
-        let (iterations, error) = self.solve(p, dt, pressure::Mode::Divergence);
-        stats.divergence_iterations = iterations;
-        stats.divergence_error = error;
-        if error > params.divergence_tolerance {
-            self.fail("divergence", iterations, error, params.divergence_tolerance);
-        }
         let (iterations, error) = self.solve(p, dt, pressure::Mode::Density);
         stats.density_iterations = iterations;
         stats.density_error = error;
-        if error > params.density_tolerance {
+        self.count_miss(0, error > params.density_tolerance);
+        if self.misses[0] > params.max_unconverged_steps {
             self.fail("density", iterations, error, params.density_tolerance);
         }
         let domain = self.setup.domain;
@@ -452,7 +485,20 @@ impl<const D: usize> Solver<D> {
             }
         }
         self.build(&k, p, grid);
+        let (iterations, error) = self.solve(p, dt, pressure::Mode::Divergence);
+        stats.divergence_iterations = iterations;
+        stats.divergence_error = error;
+        self.count_miss(1, error > params.divergence_tolerance);
+        if self.misses[1] > params.max_unconverged_steps {
+            self.fail("divergence", iterations, error, params.divergence_tolerance);
+        }
         self.stats = stats;
+    }
+
+    /// Counts the consecutive steps in which solve `which` (0 density, 1 divergence) ended at
+    /// its iteration cap above its tolerance.
+    fn count_miss(&mut self, which: usize, missed: bool) {
+        self.misses[which] = if missed { self.misses[which] + 1 } else { 0 };
     }
 
     fn fail(&mut self, solve: &'static str, iterations: u32, error: f64, tolerance: f64) {
@@ -465,9 +511,9 @@ impl<const D: usize> Solver<D> {
     }
 
     /// One pressure solve: the warm start, then Jacobi iterations until the mean error is
-    /// at most the tolerance; returns the iterations and the error left. The divergence-free
-    /// solve's pressure is the fluid's (`p.p`), warm-started from the previous step's; the
-    /// density correction starts from zero.
+    /// at most the tolerance; returns the iterations and the error left. The density solve's
+    /// pressure is the fluid's (`p.p`), the divergence-free solve's its own; each starts
+    /// from its pressures of the previous step (with `warm_start`) or from zero.
     fn solve(&mut self, p: &mut Particles<D>, dt: f64, mode: pressure::Mode) -> (u32, f64) {
         let (tolerance, min_iterations, max_iterations) = match mode {
             pressure::Mode::Density => (
@@ -481,12 +527,7 @@ impl<const D: usize> Solver<D> {
                 self.params.max_divergence_iterations,
             ),
         };
-        let physical = mode == pressure::Mode::Divergence;
-        let warm = if physical && self.params.warm_start {
-            1.0
-        } else {
-            0.0
-        };
+        let warm = if self.params.warm_start { 1.0 } else { 0.0 };
         let Particles {
             vel,
             kind,
@@ -496,27 +537,23 @@ impl<const D: usize> Solver<D> {
         let mut solve = pressure::Solve {
             lists: &self.lists,
             dp: &mut self.dp,
-            extrapolated: &mut self.wall_dp,
+            wall_dp: &mut self.wall_dp,
             err: &mut self.err,
             dt,
             mode,
             fluid: self.fluid,
         };
-        let pres: &mut [f64] = if physical {
-            fluid_pressure
-        } else {
-            &mut self.correction
+        let pres: &mut [f64] = match mode {
+            pressure::Mode::Density => fluid_pressure,
+            pressure::Mode::Divergence => &mut self.divergence_pressure,
         };
-        // The warm start: the previous pressures, applied as the first change from zero (the
-        // walls of the fluid's pressure push with their hydrostatic part even at zero).
+        // The warm start: the previous pressures, applied as the first change from zero.
         for (d, x) in solve.dp.iter_mut().zip(pres.iter_mut()) {
             *d = warm * *x;
             *x = 0.0;
         }
-        if physical {
-            solve.extrapolate(pres, kind);
-            solve.apply(pres, vel, kind);
-        }
+        solve.extrapolate(pres, kind);
+        solve.apply(pres, vel, kind);
         let mut error = solve.residual(pres, vel, kind);
         let mut iterations = 0;
         while (error > tolerance || iterations < min_iterations) && iterations < max_iterations {

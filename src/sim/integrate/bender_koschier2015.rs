@@ -48,8 +48,8 @@ impl Scheme for BenderKoschier2015 {
     fn start<const D: usize>(self, sim: &mut Simulation<D>) {
         let (kind, h) = (sim.method.kernel, sim.params.h);
         if let Some(solver) = sim.dfsph.as_mut() {
-            let (p, grid, eos) = (&mut sim.particles, &mut sim.work.grid, &sim.params.eos);
-            crate::with_kernel!(kind, D, h, |k| solver.start(k, p, grid, eos));
+            let (p, grid) = (&mut sim.particles, &mut sim.work.grid);
+            crate::with_kernel!(kind, D, h, |k| solver.start(k, p, grid));
         }
     }
 

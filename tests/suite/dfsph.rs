@@ -1,0 +1,156 @@
+//! The DFSPH integrator (`method.integrator = "dfsph"`, `sphlab::sim::dfsph`): a column at
+//! rest stays at rest, an incompressible column holds its volume to the solver's tolerance,
+//! the results do not depend on the thread count, and a solve that cannot converge ends the
+//! run as unstable with its reason.
+
+use sphlab::diagnostics::measure;
+use sphlab::physics::Physics;
+use sphlab::scene::Scene;
+use sphlab::setup::{build, Setup};
+use sphlab::sim::method::Method;
+use sphlab::sim::stability::Limits;
+
+/// The method as validation/dam_break.toml gives it.
+const DFSPH: &str = r#"
+integrator = "dfsph"
+h_factor = 1.0
+time_step = { cfl = { courant = 0.4, max_dt = 0.001 } }
+"#;
+
+/// The method as validation/hydrostatic.toml gives it.
+const DFSPH_HYDROSTATIC: &str = r#"
+integrator = "dfsph"
+h_factor = 1.0
+time_step = { cfl = { courant = 0.4, max_dt = 0.005 } }
+dfsph = { divergence_tolerance = 1e-5 }
+"#;
+
+fn setup(scene: &str, method: &str) -> Setup {
+    let scene: Scene = toml::from_str(scene).expect("scene parses");
+    let method: Method = toml::from_str(method).expect("method parses");
+    method.validate().expect("method is valid");
+    build(&scene, &method, &Physics::default(), &Limits::default(), 1)
+}
+
+/// Runs to `end` s, calling `each` on every step's diagnostics.
+fn run_to(s: &mut Setup, end: f64, mut each: impl FnMut(&sphlab::diagnostics::Diagnostics)) {
+    while s.sim.time < end {
+        if let Err(f) = s.sim.advance() {
+            panic!("failed at step {}: {f}", s.sim.step);
+        }
+        each(&measure(&s.sim, &s.probe));
+    }
+}
+
+#[test]
+fn a_hydrostatic_column_stays_at_rest() {
+    // The tank of validation/hydrostatic.toml (depth 0.9 m) at its quick spacing, 1 s.
+    let mut s = setup("kind = \"hydrostatic\"\nspacing = 0.1", DFSPH_HYDROSTATIC);
+    let depth = 0.9;
+    let free_fall = (9.81 * depth as f64).sqrt();
+    let (mut vrms, mut bottom) = (0.0f64, Vec::new());
+    run_to(&mut s, 1.0, |d| {
+        vrms = vrms.max(d.vrms);
+        bottom.extend(d.bottom_pressure_error);
+    });
+    let late = &bottom[2 * bottom.len() / 3..];
+    let mean_bottom = late.iter().sum::<f64>() / late.len() as f64;
+    assert!(
+        vrms < 0.02 * free_fall,
+        "vrms reached {vrms:.3e} m/s, {:.2} % of sqrt(g H)",
+        100.0 * vrms / free_fall
+    );
+    assert!(
+        mean_bottom < 0.01,
+        "bottom pressure {:.2} % off over the last third",
+        100.0 * mean_bottom
+    );
+}
+
+#[test]
+fn an_incompressible_column_holds_its_volume() {
+    // A dam break: every step's mean compression is within the density tolerance (1e-4)
+    // up to the last iteration's linearisation (1.5 x), and the stored density, the
+    // solver's number density, says so.
+    let mut s = setup("kind = \"dam_break\"\nspacing = 0.05", DFSPH);
+    let tolerance = 1e-4;
+    let mut worst = 0.0f64;
+    let mut iterations = 0.0f64;
+    run_to(&mut s, 0.4, |d| {
+        worst = worst.max(d.mean_density_error);
+        let solve = d.get("density_solve_error").expect("a dfsph column");
+        assert!(solve <= tolerance, "density solve error {solve:.3e}");
+        iterations = iterations.max(d.get("density_iterations").expect("a dfsph column"));
+    });
+    assert!(
+        worst <= 1.5 * tolerance,
+        "mean density error reached {worst:.3e}"
+    );
+    assert!(iterations >= 2.0, "the solve iterates ({iterations})");
+}
+
+/// Bits of every particle's position, velocity and pressure after `steps` steps.
+fn state(threads: usize, steps: usize) -> Vec<(u32, [u64; 5])> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    pool.install(|| {
+        let mut s = setup("kind = \"dam_break\"\nspacing = 0.02", DFSPH);
+        assert!(s.n_fluid > 1000, "enough particles to split the passes");
+        for _ in 0..steps {
+            s.sim.advance().expect("stable");
+        }
+        let p = &s.sim.particles;
+        (0..p.len())
+            .map(|i| {
+                let (x, v) = (p.pos[i].0, p.vel[i].0);
+                let b = [x[0], x[1], v[0], v[1], p.p[i]].map(f64::to_bits);
+                (p.id[i], b)
+            })
+            .collect()
+    })
+}
+
+#[test]
+fn one_and_two_threads_agree_bitwise() {
+    let one = state(1, 40);
+    let two = state(2, 40);
+    assert_eq!(one.len(), two.len());
+    let differ = one.iter().zip(&two).filter(|(a, b)| a != b).count();
+    assert_eq!(differ, 0, "{differ} particles differ between 1 and 2 threads");
+}
+
+#[test]
+fn a_solve_that_cannot_converge_is_an_unstable_run_with_its_reason() {
+    let mut s = setup(
+        "kind = \"dam_break\"\nspacing = 0.1",
+        &format!("{DFSPH}dfsph = {{ density_tolerance = 1e-12, max_density_iterations = 1, max_unconverged_steps = 3 }}"),
+    );
+    let failure = (0..20)
+        .find_map(|_| s.sim.advance().err())
+        .expect("the run fails");
+    let text = failure.to_string();
+    assert!(
+        text.contains("solver_failed") && text.contains("density solve did not converge"),
+        "{text}"
+    );
+}
+
+#[test]
+fn the_keys_are_checked() {
+    for (method, key) in [
+        ("integrator = \"dfsph\"\ndfsph = { density_tolerance = 0 }", "method.dfsph.density_tolerance"),
+        ("dfsph = {}", "method.dfsph is only used"),
+        ("integrator = \"dfsph\"\nboundary = { liu2003 = {} }", "liu2003"),
+        (
+            "integrator = \"dfsph\"\nviscosity = { monaghan1992 = {} }",
+            "not a physical viscosity",
+        ),
+    ] {
+        let m: Method = toml::from_str(method).expect("parses");
+        let e = m.validate().expect_err(method);
+        assert!(e.contains(key), "{method}: {e}");
+    }
+    assert!(toml::from_str::<Method>("integrator = \"dfsph\"\ndfsph = { tolerance = 1 }").is_err());
+}
