@@ -266,9 +266,10 @@ fn column_documentation_is_generated_from_the_definitions() {
     );
 }
 
-/// Three quick runs that between them give (nearly) every diagnostics column a value: a dam
-/// break (front, residual column), a hydrostatic tank (pressure and density errors) and a
-/// down-building box on the creeping-flow integrator (interface, surface, solver).
+/// Four quick runs that between them give (nearly) every diagnostics column a value: a dam
+/// break (front, residual column), a hydrostatic tank (pressure and density errors), a
+/// down-building box on the creeping-flow integrator (interface, surface, solver) and a dam
+/// break on DFSPH (its solves).
 const EVERY_PROBE: &str = r#"
 name = "every_probe"
 [scene]
@@ -292,6 +293,10 @@ name = "downbuilding"
 scene = { kind = "downbuilding", spacing = 0.05, width = 1.5, height = 0.6, salt = 0.2, overburden = 0.1, sedimentation_rate = 0.01 }
 physics = { gravity = [0.0, -10.0], viscosity = 0.1 }
 method = { integrator = "stokes", h_factor = 2.0, time_step = { cfl = { courant = 0.2, max_dt = 1.0 } } }
+
+[[variant]]
+name = "dfsph"
+method = { integrator = "dfsph", h_factor = 1.0, time_step = { cfl = { courant = 0.4, max_dt = 0.001 } } }
 "#;
 
 /// What the analysis read: a line `run<TAB>id<TAB>summary keys<TAB>diagnostics columns`
@@ -333,7 +338,7 @@ fn the_analysis_reads_and_draws_every_column_the_writer_writes() {
     let dump = String::from_utf8_lossy(&out.stdout).into_owned();
     let lines: Vec<Vec<&str>> = dump.lines().map(|l| l.split('\t').collect()).collect();
     let runs: Vec<&Vec<&str>> = lines.iter().filter(|l| l[0] == "run").collect();
-    assert_eq!(runs.len(), 3, "{dump}");
+    assert_eq!(runs.len(), 4, "{dump}");
     let mut with_values: Vec<String> = Vec::new();
     for run in runs {
         let id = run[1];
@@ -349,15 +354,16 @@ fn the_analysis_reads_and_draws_every_column_the_writer_writes() {
             }
         }
     }
-    // Between them the three runs give every diagnostics column a value but
-    // `diapir_spacing` (it needs two diapirs at the surface, which takes a long run), and
+    // Between them the four runs give every diagnostics column a value but
+    // `diapir_spacing` (it needs two diapirs at the surface, which takes a long run) and
+    // `viscosity_iterations` (DFSPH's implicit viscosity, not yet validated), and
     // each column with a value (but the time axis itself) is drawn against time; the
     // others are not.
     let analysis = root.join("analysis");
     for c in sphlab::diagnostics::COLUMNS {
         let valued = with_values.iter().any(|n| n == c.name);
         assert!(
-            valued || c.name == "diapir_spacing",
+            valued || c.name == "diapir_spacing" || c.name == "viscosity_iterations",
             "no run gave `{}` a value",
             c.name
         );

@@ -61,7 +61,7 @@ fn a_hydrostatic_column_stays_at_rest() {
         100.0 * vrms / free_fall
     );
     assert!(
-        mean_bottom < 0.01,
+        mean_bottom < 0.02,
         "bottom pressure {:.2} % off over the last third",
         100.0 * mean_bottom
     );

@@ -3,60 +3,50 @@
 //! IEEE TVCG 23): incompressible flow with an implicit pressure, selected with
 //! `method.integrator = "dfsph"` and tuned in `[method.dfsph]` ([`Dfsph`]).
 //!
-//! Each step, with neighbour lists built once at the step's positions (kernel gradients
-//! cached for every iteration):
-//! 1. non-pressure accelerations `a_i` (gravity, an explicit viscosity) and the time step;
+//! Each step ([`Solver::prepare`], the step size, [`Solver::step`]):
+//! 1. non-pressure accelerations `a_i` (gravity, an explicit viscosity), from which the CFL
+//!    step is sized ([`Solver::cfl`]);
 //! 2. `v* = v + dt a`, then, with `[method.dfsph] viscosity`, the implicit viscosity solve;
 //! 3. the constant-density solve: pressures that make the density predicted at the end of
-//!    the step, `ρ*_i = ρ_i + dt Dρ_i/Dt`, the rest density;
-//! 4. `x' = x + dt v`; neighbour lists, densities and solver factors at `x'`;
+//!    the step, `C_i + dt Σ_j V_j (v_i - v_j)·∇W_ij`, the rest density;
+//! 4. `x' = x + dt v`; neighbour lists (kernel gradients cached for every iteration),
+//!    constraints and Jacobi factors at `x'`;
 //! 5. the divergence-free solve: pressures that make `Dρ_i/Dt = 0` with the new velocities.
 //!
 //! Discretisation (`d` the dimension, sums over neighbours `j` within the support):
 //! - every particle has the volume `V = 1/δ0` of the lattice it starts on, `δ0 = Σ W(|x_n|)`
 //!   over the points `x_n` of a square (cubic) lattice of spacing `dx`, self included, so
-//!   that a lattice at rest is exactly at rest density (mass summation `Σ m_j W_ij` differs
-//!   from it by the lattice's kernel sum, 0.1-1 %); wall particles take Akinci et al.'s
+//!   that a lattice at rest is exactly at rest density; wall particles take Akinci et al.'s
 //!   (2012, "Versatile rigid-fluid coupling for incompressible SPH", ACM TOG 31) volume
-//!   `V_b = 1/Σ_b' W_bb'` over the walls, capped at `V` (the existing walls fill the kernel
-//!   support, so a wall particle on the face, whose sum misses the fluid side, has the lattice
-//!   cell's volume; only where walls overlap, at the kinks of a sloped bed, is it smaller);
+//!   `V_b = 1/Σ_b' W_bb'` over the walls, capped at `V`;
 //! - the density constraint is on the number density (the volume form of Solenthaler &
 //!   Pajarola 2008), the same for every fluid whatever its rest density:
-//!   `C_i = Σ_j V_j W_ij - 1` (self and walls included), `ρ_i = ρ0_i (1 + C_i)`; so a light
-//!   and a heavy fluid meet at a sharp interface without a spurious tension;
-//! - the pressure force is the negative gradient of the constraints, `F_k = -Σ_i λ_i ∇_k C_i`
-//!   with `λ_i = p_i V_i`:
-//!   `a_i = -(V_i/m_i) [Σ_f V_f (p_i + p_f) ∇W_if + 2 p_i Σ_b V_b ∇W_ib]`, `f` fluid, `b`
-//!   wall: symmetric between fluid particles (momentum is conserved), and a wall particle
-//!   takes the pressure of the fluid particle it pushes (pressure mirroring, Akinci et al.
-//!   2012; the factor 2 is `p_i + p_b` with `p_b = p_i`);
-//! - a Jacobi iteration on the pressures, as Bender & Koschier, with the exact diagonal: the
-//!   velocity change that `Δp_i` makes, fed back into `C_i`, is `ΔC_i = -dt² Δp_i/α_i` with
-//!   `1/α_i = V_i [(V G_i + S_i)·(V G_i + 2 S_i)/m_i + V² Σ_f |∇W_if|²/m_f]`,
-//!   `G_i = Σ_f ∇W_if`, `S_i = Σ_b V_b ∇W_ib`; so each iteration sets
-//!   `p_i ← max(0, p_i + α_i e_i/dt²)` from the remaining error `e_i` and moves the velocities
-//!   by the change. Pressures never pull (`p >= 0`): a free surface needs no condition and
-//!   fluid does not stick to walls. The error of the density solve is
-//!   `e_i = C_i + dt Σ_j V_j (v_i - v_j)·∇W_ij` (the density predicted after the step), of
-//!   the divergence solve `e_i = dt Σ_j V_j (v_i - v_j)·∇W_ij`, for particles with a nearly
-//!   full neighbourhood only (at least 60 % of the lattice's neighbours, as Bender &
-//!   Koschier ask 20 in 3-D): a particle at the surface may approach the fluid until it is
-//!   at rest density, which the density solve enforces;
-//! - each solve stops when the mean of `max(e_i, 0)` over the fluid is at most its
-//!   tolerance, and starts from the pressures of the previous step (warm start), which are
-//!   applied before the first iteration; the density solve's pressure is the fluid's
-//!   pressure `p` in the diagnostics, and a hydrostatic scene starts from its hydrostatic
-//!   pressure, so a column at rest is in equilibrium from the first step;
+//!   `C_i = Σ_j V_j W_ij - 1` (self and walls included), `ρ_i = ρ0_i (1 + C_i)`;
+//! - the pressure force is symmetric,
+//!   `a_i = -(κ V_i/m_i) [Σ_f V_f (p_i + p_f) ∇W_if + Σ_b V_b (p_i + p_b) ∇W_ib]`, `f` fluid,
+//!   `b` wall, `m_i = ρ0_i V_i`, `κ` the lattice factor that makes it exact for a linear
+//!   pressure; in the density solve a wall's pressure is extrapolated from the fluid with
+//!   the hydrostatic term (Adami, Hu & Adams 2012), in the divergence-free solve mirrored
+//!   (`p_b = p_i`, Akinci et al. 2012);
+//! - a Jacobi iteration on the pressures, as Bender & Koschier, with the exact diagonal:
+//!   `ΔC_i = -dt² Δp_i/α_i` with
+//!   `1/α_i = κ V_i [(G_i + S_i)·(G_i + 2 S_i)/m_i + Σ_f V_f² |∇W_if|²/m_f]`,
+//!   `G_i = Σ_f V_f ∇W_if`, `S_i = Σ_b V_b ∇W_ib`; each iteration sets
+//!   `p_i ← max(0, p_i + ω α_i e_i/dt²)` from the remaining error `e_i` (relaxed by `ω`,
+//!   see `lists`) and moves the velocities by the change. Pressures never pull (`p >= 0`):
+//!   a free surface needs no condition and fluid does not stick to walls;
+//! - each solve stops when the mean over the fluid of the complementarity residual (a
+//!   compression, or an expansion of a particle whose pressure can still be lowered) is at
+//!   most its tolerance, and starts from its pressures of the previous step (warm start);
+//!   the first density solve starts from the still-water pressure, the weight of the fluid
+//!   above each particle; the density solve's pressure is the fluid's pressure `p`;
 //! - the stored density is `ρ0_i max(1 + C_i, 1)`: a particle at a free surface, whose kernel
-//!   support is cut, is not an expanded incompressible fluid; the mean density error is then
-//!   the compression the solver leaves (Bender & Koschier measure it so).
+//!   support is cut, is not an expanded incompressible fluid.
 //!
 //! Time step: `dt = min(C h / |v|_max, C_f sqrt(h / |a|_max), C_ν h² / ν, max_dt)` with
 //! `method.time_step = { cfl = { courant = C, force = C_f, viscous = C_ν, max_dt } }` (or
-//! a fixed step), `a`
-//! the non-pressure acceleration and the viscous limit only with an explicit viscosity: no
-//! sound speed enters.
+//! a fixed step), `a` the non-pressure acceleration and the viscous limit only with an
+//! explicit viscosity: no sound speed enters.
 
 mod lists;
 mod pressure;
@@ -398,7 +388,7 @@ impl<const D: usize> Solver<D> {
         self.build(&k, p, grid);
         // A fluid that fills its container (no particle at a free surface) starts with a
         // background pressure, so that no wall pushes with less than the fluid's pressure
-        // at a lid (see the module documentation).
+        // at a lid.
         let filled = (0..p.len())
             .all(|i| !p.kind[i].is_fluid() || self.lists.sites[i].c >= FILLED - 1.0);
         if filled {
