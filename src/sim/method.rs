@@ -5,6 +5,7 @@
 //! `integrate/verlet.rs`, ...), re-exported here. Each field documents its default; the
 //! defaults are the cheapest sound choice.
 
+use super::dfsph::Dfsph;
 pub use super::forces::boundary::{Boundary, LennardJones, LjCutoff};
 pub use super::forces::density::diffusion::DensityDiffusion;
 pub use super::forces::density::Density;
@@ -14,7 +15,6 @@ pub use super::integrate::clavet2005::Relaxation;
 pub use super::integrate::time_step::TimeStep;
 pub use super::integrate::Integrator;
 use super::kernel::KernelKind;
-use super::dfsph::Dfsph;
 use super::stokes::Stokes;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Deserializer, Serialize};

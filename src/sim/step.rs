@@ -99,8 +99,12 @@ impl<const D: usize> Simulation<D> {
                 .map(|lj| lj.range().max(support))
                 .unwrap_or(support),
         };
-        let dfsph = (method.integrator == super::method::Integrator::Dfsph)
-            .then(|| dfsph::Solver::new(method.dfsph_params(), dfsph::Setup::new(&method, &params, domain)));
+        let dfsph = (method.integrator == super::method::Integrator::Dfsph).then(|| {
+            dfsph::Solver::new(
+                method.dfsph_params(),
+                dfsph::Setup::new(&method, &params, domain),
+            )
+        });
         // Neighbour lists with a skin for the schemes that step the SPH evaluation.
         let skin = if method.integrator.evaluates() {
             method.neighbour_skin * support

@@ -118,7 +118,10 @@ fn one_and_two_threads_agree_bitwise() {
     let two = state(2, 40);
     assert_eq!(one.len(), two.len());
     let differ = one.iter().zip(&two).filter(|(a, b)| a != b).count();
-    assert_eq!(differ, 0, "{differ} particles differ between 1 and 2 threads");
+    assert_eq!(
+        differ, 0,
+        "{differ} particles differ between 1 and 2 threads"
+    );
 }
 
 #[test]
@@ -140,9 +143,15 @@ fn a_solve_that_cannot_converge_is_an_unstable_run_with_its_reason() {
 #[test]
 fn the_keys_are_checked() {
     for (method, key) in [
-        ("integrator = \"dfsph\"\ndfsph = { density_tolerance = 0 }", "method.dfsph.density_tolerance"),
+        (
+            "integrator = \"dfsph\"\ndfsph = { density_tolerance = 0 }",
+            "method.dfsph.density_tolerance",
+        ),
         ("dfsph = {}", "method.dfsph is only used"),
-        ("integrator = \"dfsph\"\nboundary = { liu2003 = {} }", "liu2003"),
+        (
+            "integrator = \"dfsph\"\nboundary = { liu2003 = {} }",
+            "liu2003",
+        ),
         (
             "integrator = \"dfsph\"\nviscosity = { monaghan1992 = {} }",
             "not a physical viscosity",

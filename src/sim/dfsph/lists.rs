@@ -110,8 +110,8 @@ fn lattice_spectral_radius<const D: usize>(points: &[(Vector<D>, Vector<D>)], dx
         let mut t = sample;
         let mut wave = Vector::<D>::ZERO;
         for a in 0..D {
-            wave[a] = (t % WAVE_SAMPLES) as f64 * std::f64::consts::PI
-                / ((WAVE_SAMPLES - 1) as f64 * dx);
+            wave[a] =
+                (t % WAVE_SAMPLES) as f64 * std::f64::consts::PI / ((WAVE_SAMPLES - 1) as f64 * dx);
             t /= WAVE_SAMPLES;
         }
         let b = points
@@ -303,7 +303,11 @@ impl<const D: usize> Lists<D> {
                 // wall particle's pressure counted as following the particle's (mirrored).
                 let own = (g + wall_g).dot(g + wall_g * 2.0).max(0.0) / inertia[i];
                 let d = own + sq;
-                site.alpha = if d > 0.0 { 1.0 / (kappa * vol[i] * d) } else { 0.0 };
+                site.alpha = if d > 0.0 {
+                    1.0 / (kappa * vol[i] * d)
+                } else {
+                    0.0
+                };
                 site.active = sum_w >= ACTIVE_FRACTION;
             });
         self.count

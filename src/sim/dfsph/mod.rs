@@ -53,13 +53,13 @@ mod pressure;
 mod viscosity;
 
 use super::domain::Domain;
-use super::kernel::Kernel;
 use super::integrate::time_step::Cfl;
+use super::kernel::Kernel;
 use super::method::{optional_tag, Method, Viscosity};
-use super::step::Params;
 use super::neighbours::CellGrid;
 use super::particles::Particles;
 use super::stability::Reason;
+use super::step::Params;
 use super::vector::Vector;
 use lists::Lists;
 use serde::{Deserialize, Serialize};
@@ -389,8 +389,8 @@ impl<const D: usize> Solver<D> {
         // A fluid that fills its container (no particle at a free surface) starts with a
         // background pressure, so that no wall pushes with less than the fluid's pressure
         // at a lid.
-        let filled = (0..p.len())
-            .all(|i| !p.kind[i].is_fluid() || self.lists.sites[i].c >= FILLED - 1.0);
+        let filled =
+            (0..p.len()).all(|i| !p.kind[i].is_fluid() || self.lists.sites[i].c >= FILLED - 1.0);
         if filled {
             let rho = self.setup.rest_density.iter().cloned().fold(0.0, f64::max);
             let background = rho * self.setup.gravity.norm() * k.support();
@@ -447,14 +447,9 @@ impl<const D: usize> Solver<D> {
             max_iterations,
         }) = self.params.viscosity
         {
-            let (iterations, residual) = self.cg.solve(
-                &self.lists,
-                p,
-                &self.setup,
-                dt,
-                tolerance,
-                max_iterations,
-            );
+            let (iterations, residual) =
+                self.cg
+                    .solve(&self.lists, p, &self.setup, dt, tolerance, max_iterations);
             stats.viscosity_iterations = Some(iterations);
             if residual > tolerance {
                 self.fail("viscosity", iterations, residual, tolerance);

@@ -23,10 +23,18 @@ fn mu<const D: usize>(setup: &Setup<D>, kind: Kind, mu_fluid: f64) -> f64 {
 /// et al.'s (1997) laminar term in volume form,
 /// `a_i += Σ_j V_j (μ_i + μ_j)/ρ0_i (r_ij · ∇W_ij)/(r_ij² + 0.01 h²) v_ij`, a wall
 /// particle at rest with the fluid particle's viscosity (no-slip), `V` the volumes.
-pub(super) fn non_pressure<const D: usize>(lists: &Lists<D>, p: &mut Particles<D>, setup: &Setup<D>) {
+pub(super) fn non_pressure<const D: usize>(
+    lists: &Lists<D>,
+    p: &mut Particles<D>,
+    setup: &Setup<D>,
+) {
     let g = setup.gravity;
     let Particles {
-        pos, vel, kind, acc, ..
+        pos,
+        vel,
+        kind,
+        acc,
+        ..
     } = p;
     let (pos, vel, kind) = (&pos[..], &vel[..], &kind[..]);
     if !setup.explicit_viscosity {
@@ -192,7 +200,10 @@ impl<const D: usize> Operator<'_, D> {
             0.0
         };
         let vol = &self.lists.vol;
-        (self.lap * vol[i] * vol[j] * mu_ij / (rij.norm2() + self.eta2), rij)
+        (
+            self.lap * vol[i] * vol[j] * mu_ij / (rij.norm2() + self.eta2),
+            rij,
+        )
     }
 
     /// `y = A x`.
