@@ -46,8 +46,8 @@ fn run_to(s: &mut Setup, end: f64, mut each: impl FnMut(&sphlab::diagnostics::Di
 fn a_hydrostatic_column_stays_at_rest() {
     // The tank of validation/hydrostatic.toml (depth 0.9 m) at its quick spacing, 1 s.
     let mut s = setup("kind = \"hydrostatic\"\nspacing = 0.1", DFSPH_HYDROSTATIC);
-    let depth = 0.9;
-    let free_fall = (9.81 * depth as f64).sqrt();
+    let depth: f64 = 0.9;
+    let free_fall = (9.81 * depth).sqrt();
     let (mut vrms, mut bottom) = (0.0f64, Vec::new());
     run_to(&mut s, 1.0, |d| {
         vrms = vrms.max(d.vrms);

@@ -119,9 +119,9 @@ impl<const D: usize> Work<D> {
             lap: 2.0 * (D as f64 + 2.0),
         };
         let x = &mut p.vel;
-        for i in 0..n {
-            self.b[i] = if op.kind[i].is_fluid() {
-                x[i] * op.mass[i]
+        for (i, (b, xi)) in self.b.iter_mut().zip(x.iter()).enumerate().take(n) {
+            *b = if op.kind[i].is_fluid() {
+                *xi * op.mass[i]
             } else {
                 Vector::ZERO
             };
@@ -155,9 +155,14 @@ impl<const D: usize> Work<D> {
                 break;
             }
             let step = rz / dq;
-            for i in 0..n {
-                x[i] += self.d[i] * step;
-                self.r[i] -= self.q[i] * step;
+            for ((xi, ri), (di, qi)) in x
+                .iter_mut()
+                .zip(self.r.iter_mut())
+                .zip(self.d.iter().zip(&self.q))
+                .take(n)
+            {
+                *xi += *di * step;
+                *ri -= *qi * step;
             }
             residual = dot(&self.r, &self.r).sqrt() / norm_b;
             iterations += 1;
@@ -165,8 +170,8 @@ impl<const D: usize> Work<D> {
             let rz_new = dot(&self.r, &self.z);
             let beta = rz_new / rz;
             rz = rz_new;
-            for i in 0..n {
-                self.d[i] = self.z[i] + self.d[i] * beta;
+            for (di, zi) in self.d.iter_mut().zip(&self.z).take(n) {
+                *di = *zi + *di * beta;
             }
         }
         (iterations, residual)
