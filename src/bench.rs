@@ -1,6 +1,6 @@
 //! `sphlab bench`: speed figures written to CSV, measured side by side in one process.
 //!
-//! Cases (the 2-D dam break of Martin & Moyce, column 1 m x 2 m in a 4 m tank):
+//! Cases (the dam break of Martin & Moyce, column 1 m x 2 m in a 4 m tank; 2-D unless named):
 //! - `wcsph`: Wendland C2 (h = 1.3 dx), continuity density with δ-SPH 0.1, Tait γ = 7,
 //!   Monaghan (1992) pressure and artificial viscosity α = 0.01, Adami walls, symplectic
 //!   position Verlet, CFL 0.2;
@@ -26,8 +26,19 @@
 //!   N, and as its accuracy `vrms0_error`, the first solve's vrms against linear theory's
 //!   1.853027e-4 (`analysis/van_keken_linear.py`).
 //!
-//! The `case` column names which of these a row belongs to: `scaling`, `search`, `recording`,
-//! `standard` or `stokes`; `sphlab bench --case NAME` (repeatable) runs only those.
+//! - `scaling_3d`: `wcsph` on the 3-D dam break (the column spanning a tank 0.5 m broad, with
+//!   walls at both ends) at 1e4, 1e5 and 1e6 fluid particles (1e3 and 1e4 with `--quick`), on
+//!   1 and 2 threads, beside the 2-D `scaling` rows.
+//!
+//! Columns beyond the rate: `ns_per_pair`, the time per particle-step over the mean neighbour
+//! count (the cost of one neighbour pair, comparable across dimensions: a 3-D support holds
+//! about 75 neighbours at `h = 1.3 dx`, a 2-D one 21), and, for the `scaling` cases,
+//! `bytes_per_particle`, the resident memory the case added (its particles, cell grid and
+//! buffers) over its particles, walls included.
+//!
+//! The `case` column names which of these a row belongs to: `scaling`, `scaling_3d`, `search`,
+//! `recording`, `standard` or `stokes`; `sphlab bench --case NAME` (repeatable) runs only
+//! those.
 //!
 //! Each case warms up, then times a fixed number of steps. Figures depend on the machine and
 //! its load: compare rows of one run, not across runs.
@@ -67,7 +78,7 @@ pub const COLUMNS: &[Column<Row>] = &[
         "`wcsph`, `report`, `cell_grid`, `all_pairs` or `stokes`",
         |r| r.method.clone(),
     ),
-    text("dim", "", "dimension", |_| "2".into()),
+    text("dim", "", "dimension", |r| r.dim.to_string()),
     number(
         "n_particles",
         "count",
@@ -126,7 +137,7 @@ pub const COLUMNS: &[Column<Row>] = &[
     text(
         "case",
         "",
-        "`scaling`, `search`, `recording`, `standard` or `stokes`",
+        "`scaling`, `scaling_3d`, `search`, `recording`, `standard` or `stokes`",
         |r| r.case.into(),
     ),
     fixed(
@@ -170,6 +181,25 @@ pub const COLUMNS: &[Column<Row>] = &[
         4,
         |r| r.stokes.map(|c| c.vrms0_error),
     ),
+    clock(fixed(
+        "ns_per_pair",
+        "ns",
+        "`ns_per_particle_step / mean_neighbours`, the cost of one neighbour pair (comparable \
+         across dimensions); empty for the stokes case",
+        2,
+        |r| {
+            (r.mean_neighbours > 0.0 && r.stokes.is_none())
+                .then(|| 1e9 / r.rate() / r.mean_neighbours)
+        },
+    )),
+    fixed(
+        "bytes_per_particle",
+        "B",
+        "scaling cases: the resident memory the case added (particles, cell grid, neighbour \
+         lists, step buffers) over its particles",
+        0,
+        |r| r.bytes_per_particle,
+    ),
 ];
 
 /// One measured row.
@@ -177,6 +207,8 @@ pub const COLUMNS: &[Column<Row>] = &[
 pub struct Row {
     /// Method name (`wcsph`, `report`, `cell_grid`, `all_pairs`).
     pub method: String,
+    /// Dimension, 2 or 3.
+    pub dim: usize,
     /// All particles, walls included.
     pub n_particles: usize,
     /// Fluid particles.
@@ -191,11 +223,14 @@ pub struct Row {
     pub mean_neighbours: f64,
     /// Resident memory after the case (MB).
     pub rss_mb: f64,
+    /// Resident memory the case added (its particles, grid and buffers) over all its
+    /// particles, walls included (bytes; `scaling` cases only).
+    pub bytes_per_particle: Option<f64>,
     /// Whether a recording was written.
     pub recording: bool,
     /// Simulated seconds per wall hour at the measured rate.
     pub sim_seconds_per_hour: f64,
-    /// Which case: `scaling`, `search`, `recording`, `standard` or `stokes`.
+    /// Which case: `scaling`, `scaling_3d`, `search`, `recording`, `standard` or `stokes`.
     pub case: &'static str,
     /// Surge front against Martin & Moyce (standard case only).
     pub front_rms_error: Option<f64>,
@@ -271,6 +306,15 @@ fn dam_break(n_fluid: usize) -> Scene {
     toml::from_str(&format!("kind = \"dam_break\"\nspacing = {dx}")).expect("scene parses")
 }
 
+/// The 3-D dam break: the column 1 m x 2 m spanning a tank 0.5 m broad, n = 1 / dx^3.
+fn dam_break_3d(n_fluid: usize) -> Scene {
+    let dx = (1.0 / n_fluid as f64).cbrt();
+    toml::from_str(&format!(
+        "kind = \"dam_break\"\ndim = 3\nbreadth = 0.5\nspacing = {dx}"
+    ))
+    .expect("scene parses")
+}
+
 /// Resident set size of this process (MB), from /proc (0 where unavailable).
 fn rss_mb() -> f64 {
     std::fs::read_to_string("/proc/self/status")
@@ -297,8 +341,9 @@ pub fn cpu_model() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// Times `steps` steps of a scene after `warm` warm-up steps, optionally recording.
-fn time_steps(
+/// Times `steps` steps of a scene in `D` dimensions after `warm` warm-up steps, optionally
+/// recording.
+fn time_steps<const D: usize>(
     name: &str,
     scene: &Scene,
     m: &Method,
@@ -312,7 +357,8 @@ fn time_steps(
         .build()
         .expect("thread pool");
     pool.install(|| {
-        let mut s = setup::build(scene, m, &Physics::default(), &Limits::default(), 1);
+        let rss_before = rss_mb();
+        let mut s = setup::build::<D>(scene, m, &Physics::default(), &Limits::default(), 1);
         let sink = record.map(|path| {
             rr::RerunSink::create(
                 "sphlab/bench",
@@ -326,11 +372,12 @@ fn time_steps(
                 }],
                 &["kinetic_energy"],
                 rr::Colouring::Kind,
+                D,
             )
             .expect("recording opens")
         });
-        let mut frame: Vec<[f32; 2]> = Vec::new();
-        let mut run = |s: &mut setup::Setup, n: u64| {
+        let mut frame: Vec<[f32; D]> = Vec::new();
+        let mut run = |s: &mut setup::Setup<D>, n: u64| {
             for _ in 0..n {
                 // A blow-up would end the case early; the rate is still per step taken.
                 if s.sim.advance().is_err() {
@@ -343,7 +390,7 @@ fn time_steps(
                         frame.extend(
                             (0..p.len())
                                 .filter(|&i| p.kind[i].is_fluid())
-                                .map(|i| [p.pos[i][0] as f32, p.pos[i][1] as f32]),
+                                .map(|i| p.pos[i].0.map(|c| c as f32)),
                         );
                         let kinds = [rr::FrameKind {
                             positions: &frame,
@@ -363,8 +410,11 @@ fn time_steps(
             let _ = sink.close();
         }
         let taken = s.sim.step - step0;
+        let added = (rss_mb() - rss_before).max(0.0) * 1024.0 * 1024.0;
         Row {
             method: name.into(),
+            dim: D,
+            bytes_per_particle: Some(added / s.sim.particles.len() as f64),
             n_particles: s.sim.particles.len(),
             n_fluid: s.n_fluid,
             threads,
@@ -393,7 +443,7 @@ fn standard(label: &str, definition: &str, spacing: f64, end: f64) -> Row {
         let scene: Scene = toml::from_str(&format!("kind = \"dam_break\"\nspacing = {spacing}"))
             .expect("scene parses");
         let physics = Physics::default();
-        let mut s = setup::build(&scene, &method(definition), &physics, &Limits::default(), 1);
+        let mut s = setup::build::<2>(&scene, &method(definition), &physics, &Limits::default(), 1);
         let a = scene.length();
         let g = physics.gravity[1].abs();
         let mut front = Vec::new();
@@ -414,6 +464,8 @@ fn standard(label: &str, definition: &str, spacing: f64, end: f64) -> Row {
         let reference = reference::points(reference::MARTIN_MOYCE_FRONT, "T", "Z");
         Row {
             method: label.into(),
+            dim: 2,
+            bytes_per_particle: None,
             n_particles: s.sim.particles.len(),
             n_fluid: s.n_fluid,
             threads: 2,
@@ -453,7 +505,7 @@ fn stokes(per_height: usize) -> Row {
         let physics: Physics =
             toml::from_str("gravity = [0.0, -10.0]\nrest_density = 1000.0\nviscosity = 0.1")
                 .expect("physics parses");
-        let mut s = setup::build(&scene, &m, &physics, &Limits::default(), 1);
+        let mut s = setup::build::<2>(&scene, &m, &physics, &Limits::default(), 1);
         let vrms0 = crate::diagnostics::measure(&s.sim, &s.probe).vrms;
         let steps = 10;
         let (mut solver_s, mut iterations, mut wall) = (0.0, 0.0, 0.0);
@@ -474,6 +526,8 @@ fn stokes(per_height: usize) -> Row {
         let per = |x: f64| x / f64::from(taken.max(1));
         Row {
             method: "stokes".into(),
+            dim: 2,
+            bytes_per_particle: None,
             n_particles: s.sim.particles.len(),
             n_fluid: s.n_fluid,
             threads: 2,
@@ -505,7 +559,7 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
         .expect("thread pool");
     pool.install(|| {
         let m = method(WCSPH);
-        let mut s = setup::build(
+        let mut s = setup::build::<2>(
             &dam_break(n_fluid),
             &m,
             &Physics::default(),
@@ -537,6 +591,8 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
         let nb = found as f64 / (reps as f64 * n as f64) - 1.0;
         let row = |name: &str, wall: f64| Row {
             method: name.into(),
+            dim: 2,
+            bytes_per_particle: None,
             n_particles: n,
             n_fluid: s.n_fluid,
             threads: 1,
@@ -555,7 +611,14 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
 }
 
 /// The cases, as the `case` column and `sphlab bench --case` name them.
-pub const CASES: [&str; 5] = ["scaling", "search", "recording", "standard", "stokes"];
+pub const CASES: [&str; 6] = [
+    "scaling",
+    "scaling_3d",
+    "search",
+    "recording",
+    "standard",
+    "stokes",
+];
 
 /// Runs the benchmark's `cases` (all of them when empty) and writes `out` (CSV with a `#`
 /// header comment naming the machine). Returns the rows.
@@ -574,7 +637,7 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
         for threads in [1, 2] {
             for (name, text) in [("wcsph", WCSPH), ("report", REPORT)] {
                 let steps = steps_for(n);
-                rows.push(time_steps(
+                rows.push(time_steps::<2>(
                     name,
                     &dam_break(n),
                     &method(text),
@@ -585,6 +648,29 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
                 ));
                 eprintln!("bench: {name} n={n} threads={threads} done");
             }
+        }
+    }
+    // 3-D: WCSPH on the dam break spanning a tank 0.5 m broad, side by side with the 2-D
+    // rows above (the report's method is calibrated in 2-D only).
+    let sizes_3d: &[usize] = if quick {
+        &[1_000, 10_000]
+    } else {
+        &[10_000, 100_000, 1_000_000]
+    };
+    for &n in sizes_3d.iter().filter(|_| wanted("scaling_3d")) {
+        for threads in [1, 2] {
+            let mut row = time_steps::<3>(
+                "wcsph",
+                &dam_break_3d(n),
+                &method(WCSPH),
+                threads,
+                10,
+                steps_for(n),
+                None,
+            );
+            row.case = "scaling_3d";
+            rows.push(row);
+            eprintln!("bench: wcsph 3-D n={n} threads={threads} done");
         }
     }
     if wanted("search") {
@@ -598,7 +684,7 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
         // Off and on twice, alternating, so a change in the machine's load shows as a
         // difference between the two pairs rather than as recording overhead.
         for record in [None, Some(tmp.as_path()), None, Some(tmp.as_path())] {
-            let mut row = time_steps(
+            let mut row = time_steps::<2>(
                 "wcsph",
                 &dam_break(rec_n),
                 &method(WCSPH),
@@ -635,7 +721,7 @@ fn write(out: &Path, rows: &[Row]) -> std::io::Result<()> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     writeln!(
         f,
-        "# sphlab bench: {} cores, {}; 2-D dam break (column 1 m x 2 m, tank 4 m); stokes: van Keken 1a",
+        "# sphlab bench: {} cores, {}; dam break (column 1 m x 2 m, tank 4 m; 3-D: 0.5 m broad); stokes: van Keken 1a",
         cores,
         cpu_model()
     )?;

@@ -9,10 +9,16 @@
 //! [`Diagnostics`], its measurement in [`measure`] (or the scene's probe), and one line in
 //! [`COLUMNS`]; then regenerate the docs (`SPHLAB_BLESS=1 cargo test --release --test suite
 //! contracts`).
+//!
+//! In 3-D (`scene.dim = 3`) `y` is up as in 2-D, `z` runs across the breadth: the vertical
+//! bins and columns are squares of the horizontal `x`-`z` plane, the front is the largest `x`
+//! over the breadth, an exposure is a connected patch of columns, and the units carry one
+//! more metre (kg/m^3, J, kg m/s); `momentum_z` is not written.
 
 use crate::output::csv::{clock, number, Column};
 use crate::scene::Probe;
 use crate::sim::step::Simulation;
+use crate::sim::vector::Vector;
 
 /// One row of diagnostics.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -146,8 +152,8 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
         "interface_height",
         "m",
         "layered, rayleigh_taylor, downbuilding: in vertical bins of width \
-         `max(2 dx, width/200)`, the highest light particle; the mean over the bins that \
-         hold one",
+         `max(2 dx, width/200)` (squares of the floor in 3-D), the highest light particle; \
+         the mean over the bins that hold one",
         |d| d.interface_height,
     ),
     number(
@@ -172,8 +178,8 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
     number(
         "front",
         "m",
-        "dam_break: largest `x` of the fluid inside the tank (surge front); particles that \
-         left the tank are not counted",
+        "dam_break: largest `x` of the fluid inside the tank (surge front; in 3-D over the \
+         tank's breadth); particles that left the tank are not counted",
         |d| d.front,
     ),
     number(
@@ -272,14 +278,15 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
         "surface_diapirs",
         "count",
         "downbuilding: exposures, runs of neighbouring columns whose highest particle is salt \
-         (a diapir that reaches the surface; Fernandez & Kaus 2015)",
+         (a diapir that reaches the surface; Fernandez & Kaus 2015; in 3-D connected patches \
+         of such columns)",
         |d| d.surface_diapirs,
     ),
     number(
         "diapir_spacing",
         "m",
-        "downbuilding: mean distance between the centres of neighbouring exposures (empty \
-         with fewer than two)",
+        "downbuilding: mean distance between the centres of neighbouring exposures (in 3-D \
+         from each exposure's centre to its nearest other; empty with fewer than two)",
         |d| d.diapir_spacing,
     ),
     number(
@@ -324,7 +331,7 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
 ];
 
 /// Measures the state of `sim`.
-pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
+pub fn measure<const D: usize>(sim: &Simulation<D>, probe: &Probe) -> Diagnostics {
     let p = &sim.particles;
     let rest = &sim.params.rest_density;
     let g = sim.params.gravity;
@@ -375,10 +382,22 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
     d.max_speed = v2max.sqrt();
     match *probe {
         Probe::None => {}
-        Probe::Interface { y0, bin, width, .. } => interface(sim, y0, bin, width, &mut d),
-        Probe::Surface { y0, bin, width, .. } => {
-            interface(sim, y0, bin, width, &mut d);
-            surface(sim, bin, width, &mut d);
+        Probe::Interface {
+            y0,
+            bin,
+            width,
+            breadth,
+            ..
+        } => interface(sim, y0, bin, [width, breadth], &mut d),
+        Probe::Surface {
+            y0,
+            bin,
+            width,
+            breadth,
+            ..
+        } => {
+            interface(sim, y0, bin, [width, breadth], &mut d);
+            surface(sim, bin, [width, breadth], &mut d);
         }
         Probe::DamBreak { .. } => {
             let dx = sim.params.spacing;
@@ -428,11 +447,61 @@ pub fn measure(sim: &Simulation<2>, probe: &Probe) -> Diagnostics {
     d
 }
 
-fn interface(sim: &Simulation<2>, y0: f64, bin: f64, width: f64, d: &mut Diagnostics) {
+/// Columns of width `bin` over the floor `[x0, x0 + width]` (in 3-D times
+/// `[z0, z0 + breadth]`), numbered `x` fastest.
+struct Columns {
+    origin: [f64; 2],
+    bin: f64,
+    n: [usize; 2],
+}
+
+impl Columns {
+    /// `count` columns over each extent (`extent.len()` is 1 in 2-D, 2 in 3-D).
+    fn new(origin: [f64; 2], bin: f64, extent: &[f64], count: impl Fn(f64) -> usize) -> Self {
+        let n = std::array::from_fn(|a| extent.get(a).map_or(1, |&e| count(e).max(1)));
+        Columns { origin, bin, n }
+    }
+
+    fn len(&self) -> usize {
+        self.n[0] * self.n[1]
+    }
+
+    /// The column holding `x` (edge columns hold whatever lies beyond them).
+    fn of<const D: usize>(&self, x: Vector<D>) -> usize {
+        let along = |a: usize, v: f64| {
+            (((v - self.origin[a]) / self.bin).floor().max(0.0) as usize).min(self.n[a] - 1)
+        };
+        let c = along(0, x[0]);
+        if D == 3 {
+            c + self.n[0] * along(1, x[D - 1])
+        } else {
+            c
+        }
+    }
+}
+
+/// The horizontal extents of a probe: the width, and in 3-D the breadth.
+fn extents<const D: usize>([width, breadth]: [f64; 2]) -> Vec<f64> {
+    if D == 3 {
+        vec![width, breadth]
+    } else {
+        vec![width]
+    }
+}
+
+fn interface<const D: usize>(
+    sim: &Simulation<D>,
+    y0: f64,
+    bin: f64,
+    floor: [f64; 2],
+    d: &mut Diagnostics,
+) {
     let p = &sim.particles;
-    let x0 = sim.domain.lo[0].max(0.0);
-    let nbins = ((width / bin).ceil() as usize).max(1);
-    let mut top = vec![f64::NEG_INFINITY; nbins];
+    let origin = [sim.domain.lo[0].max(0.0), sim.domain.lo[D - 1].max(0.0)];
+    let columns = Columns::new(origin, bin, &extents::<D>(floor), |e| {
+        (e / bin).ceil() as usize
+    });
+    let mut top = vec![f64::NEG_INFINITY; columns.len()];
     let mut spike = f64::INFINITY;
     let (mut wrong, mut n) = (0usize, 0usize);
     for i in 0..p.len() {
@@ -443,7 +512,7 @@ fn interface(sim: &Simulation<2>, y0: f64, bin: f64, width: f64, d: &mut Diagnos
         n += 1;
         let x = p.pos[i];
         if k.index() == 0 {
-            let b = (((x[0] - x0) / bin).floor().max(0.0) as usize).min(nbins - 1);
+            let b = columns.of(x);
             top[b] = top[b].max(x[1]);
             if x[1] > y0 {
                 wrong += 1;
@@ -466,19 +535,21 @@ fn interface(sim: &Simulation<2>, y0: f64, bin: f64, width: f64, d: &mut Diagnos
     d.overturn = Some(wrong as f64 / n.max(1) as f64);
 }
 
-fn surface(sim: &Simulation<2>, bin: f64, width: f64, d: &mut Diagnostics) {
+fn surface<const D: usize>(sim: &Simulation<D>, bin: f64, floor: [f64; 2], d: &mut Diagnostics) {
     let p = &sim.particles;
-    let nbins = ((width / bin).round() as usize).max(1);
-    let column = |x: f64| (((x / bin).floor().max(0.0)) as usize).min(nbins - 1);
+    let columns = Columns::new([0.0, 0.0], bin, &extents::<D>(floor), |e| {
+        (e / bin).round() as usize
+    });
+    let nx = columns.n[0];
     // Per column: the highest particle and its type, and the highest sediment particle.
-    let mut top = vec![(f64::NEG_INFINITY, 0usize); nbins];
-    let mut cover = vec![f64::NEG_INFINITY; nbins];
+    let mut top = vec![(f64::NEG_INFINITY, 0usize); columns.len()];
+    let mut cover = vec![f64::NEG_INFINITY; columns.len()];
     for i in 0..p.len() {
         let k = p.kind[i];
         if !k.is_fluid() {
             continue;
         }
-        let (c, y) = (column(p.pos[i][0]), p.pos[i][1]);
+        let (c, y) = (columns.of(p.pos[i]), p.pos[i][1]);
         if y > top[c].0 {
             top[c] = (y, k.index());
         }
@@ -491,29 +562,37 @@ fn surface(sim: &Simulation<2>, bin: f64, width: f64, d: &mut Diagnostics) {
         let half = 0.5 * sim.params.spacing;
         d.surface_height = Some(filled.iter().sum::<f64>() / filled.len() as f64 + half);
     }
-    let mut centres = Vec::new();
-    let mut start = None;
-    let salt_on_top = top.iter().map(|t| t.0.is_finite() && t.1 == 0);
-    for (c, exposed) in salt_on_top.chain(std::iter::once(false)).enumerate() {
-        match (exposed, start) {
-            (true, None) => start = Some(c),
-            (false, Some(s)) => {
-                centres.push(0.5 * (s + c) as f64 * bin);
-                start = None;
+    // Exposures: runs of neighbouring columns whose highest particle is salt; in 3-D,
+    // connected patches of such columns (sharing a side).
+    let exposed: Vec<bool> = top.iter().map(|t| t.0.is_finite() && t.1 == 0).collect();
+    if D == 3 {
+        let centres = patches(&exposed, nx, bin);
+        d.surface_diapirs = Some(centres.len() as f64);
+        d.diapir_spacing = mean_nearest_distance(&centres);
+    } else {
+        let mut centres = Vec::new();
+        let mut start = None;
+        for (c, exposed) in exposed.iter().copied().chain([false]).enumerate() {
+            match (exposed, start) {
+                (true, None) => start = Some(c),
+                (false, Some(s)) => {
+                    centres.push(0.5 * (s + c) as f64 * bin);
+                    start = None;
+                }
+                _ => {}
             }
-            _ => {}
         }
-    }
-    d.surface_diapirs = Some(centres.len() as f64);
-    if centres.len() >= 2 {
-        d.diapir_spacing =
-            Some((centres[centres.len() - 1] - centres[0]) / (centres.len() - 1) as f64);
+        d.surface_diapirs = Some(centres.len() as f64);
+        if centres.len() >= 2 {
+            d.diapir_spacing =
+                Some((centres[centres.len() - 1] - centres[0]) / (centres.len() - 1) as f64);
+        }
     }
     let (mut salt, mut buried) = (0usize, 0usize);
     for i in 0..p.len() {
         if p.kind[i].is_fluid() && p.kind[i].index() == 0 {
             salt += 1;
-            if p.pos[i][1] < cover[column(p.pos[i][0])] {
+            if p.pos[i][1] < cover[columns.of(p.pos[i])] {
                 buried += 1;
             }
         }
@@ -521,4 +600,59 @@ fn surface(sim: &Simulation<2>, bin: f64, width: f64, d: &mut Diagnostics) {
     if salt > 0 {
         d.buried_fraction = Some(buried as f64 / salt as f64);
     }
+}
+
+/// The centres `(x, z)` of the connected patches of `true` cells (sharing a side) of a grid
+/// `nx` cells wide, numbered `x` fastest, with cells `bin` square.
+fn patches(cells: &[bool], nx: usize, bin: f64) -> Vec<[f64; 2]> {
+    let nz = cells.len() / nx.max(1);
+    let mut seen = vec![false; cells.len()];
+    let mut centres = Vec::new();
+    for start in 0..cells.len() {
+        if !cells[start] || seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        let (mut stack, mut sum, mut count) = (vec![start], [0.0, 0.0], 0usize);
+        while let Some(c) = stack.pop() {
+            let (i, k) = (c % nx, c / nx);
+            sum[0] += (i as f64 + 0.5) * bin;
+            sum[1] += (k as f64 + 0.5) * bin;
+            count += 1;
+            let next = [
+                (i > 0).then(|| c - 1),
+                (i + 1 < nx).then_some(c + 1),
+                (k > 0).then(|| c - nx),
+                (k + 1 < nz).then_some(c + nx),
+            ];
+            for n in next.into_iter().flatten() {
+                if cells[n] && !seen[n] {
+                    seen[n] = true;
+                    stack.push(n);
+                }
+            }
+        }
+        centres.push([sum[0] / count as f64, sum[1] / count as f64]);
+    }
+    centres
+}
+
+/// The mean distance from each point to its nearest other point; `None` with fewer than two.
+fn mean_nearest_distance(points: &[[f64; 2]]) -> Option<f64> {
+    if points.len() < 2 {
+        return None;
+    }
+    let total: f64 = points
+        .iter()
+        .enumerate()
+        .map(|(a, p)| {
+            points
+                .iter()
+                .enumerate()
+                .filter(|&(b, _)| b != a)
+                .map(|(_, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt())
+                .fold(f64::INFINITY, f64::min)
+        })
+        .sum();
+    Some(total / points.len() as f64)
 }

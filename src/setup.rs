@@ -11,19 +11,25 @@ use crate::sim::step::{Params, Simulation};
 use crate::sim::vector::Vector;
 
 /// A simulation ready to step, with the scene's diagnostics probe.
-pub struct Setup {
+pub struct Setup<const D: usize> {
     /// The simulation.
-    pub sim: Simulation<2>,
+    pub sim: Simulation<D>,
     /// Scene-specific diagnostics.
     pub probe: Probe,
     /// Number of fluid particles.
     pub n_fluid: usize,
 }
 
+/// The length of `physics.gravity` (m/s^2), two or three components (in 3-D a two-component
+/// `[gx, gy]` is `[gx, gy, 0]`: `y` is up in both).
+fn gravity_norm(physics: &Physics) -> f64 {
+    physics.gravity.iter().map(|g| g * g).sum::<f64>().sqrt()
+}
+
 /// The reference sound speed c0 (m/s): `physics.sound_speed`, or `sound_speed_factor
 /// sqrt(2 g H)` with H the fluid height.
 pub fn sound_speed(scene: &Scene, physics: &Physics) -> f64 {
-    let g = Vector([physics.gravity[0], physics.gravity[1]]).norm();
+    let g = gravity_norm(physics);
     physics
         .sound_speed
         .unwrap_or(physics.sound_speed_factor * (2.0 * g * scene.fluid_height()).sqrt().max(1e-12))
@@ -36,7 +42,7 @@ pub fn context(scene: &Scene, method: &Method, physics: &Physics, seed: u64) -> 
     let dx = scene.spacing();
     let h = method.h.unwrap_or(method.h_factor * dx);
     let support = method.kernel.support_factor() * h;
-    let g = Vector([physics.gravity[0], physics.gravity[1]]).norm();
+    let g = gravity_norm(physics);
     let c0 = sound_speed(scene, physics);
     let walls = match method.boundary {
         Boundary::Liu2003(_) => WallStyle {
@@ -57,17 +63,20 @@ pub fn context(scene: &Scene, method: &Method, physics: &Physics, seed: u64) -> 
     }
 }
 
-/// Builds the simulation. Inputs are assumed validated.
-pub fn build(
+/// Builds the simulation in `D = scene.dim` dimensions. Inputs are assumed validated. In
+/// 3-D a two-component `physics.gravity` `[gx, gy]` is `[gx, gy, 0]` (`y` is up in both).
+pub fn build<const D: usize>(
     scene: &Scene,
     method: &Method,
     physics: &Physics,
     limits: &Limits,
     seed: u64,
-) -> Setup {
+) -> Setup<D> {
     let ctx = context(scene, method, physics, seed);
     let (g, fluid_height) = (ctx.gravity, scene.fluid_height());
-    let gravity = Vector([physics.gravity[0], physics.gravity[1]]);
+    let gravity = Vector(std::array::from_fn(|k| {
+        physics.gravity.get(k).copied().unwrap_or(0.0)
+    }));
     let h = method.h.unwrap_or(method.h_factor * scene.spacing());
     let support = method.kernel.support_factor() * h;
     let c0 = sound_speed(scene, physics);
@@ -81,7 +90,7 @@ pub fn build(
         probe,
         mirrors,
         sedimentation,
-    } = scene.build(&ctx);
+    } = scene.build::<D>(&ctx);
     let lj = match method.boundary {
         Boundary::Liu2003(Liu2003 {
             n1,

@@ -218,7 +218,7 @@ impl RunConfig {
         }
         self.scene.validate()?;
         self.method.validate()?;
-        self.physics.validate(2)?;
+        self.physics.validate(self.scene.dim())?;
         self.run.stability.validate()?;
         let h = self
             .method

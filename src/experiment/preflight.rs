@@ -7,9 +7,10 @@
 //!    be finite and positive (a spacing of 1e308 makes the support infinite, and with it the
 //!    number of wall layers).
 //! 2. Size, estimated before anything is allocated: fluid particles `A / dx²` (A the fluid
-//!    area, or `n_particles`), wall particles `layers (2 (W + H) / dx + 8 layers)` (W, H the
-//!    container, `layers = ceil(support / dx)`) and grid cells of one support radius over the
-//!    container with its wall layers and headroom. Particles and cells are indexed by 32-bit
+//!    area, or `n_particles`; in 3-D the volume over `dx³`), wall particles
+//!    `layers (2 (W + H) / dx + 8 layers)` (W, H the container, `layers = ceil(support / dx)`;
+//!    in 3-D the layers over the six faces of the W x H x B box, its edges and corners) and
+//!    grid cells of one support radius over the container with its wall layers and headroom. Particles and cells are indexed by 32-bit
 //!    integers, and the estimated memory (see [`bytes_per_particle`]) must fit in this
 //!    machine's physical memory.
 //! 3. Steps: the fewest steps the run can take, `end_time / dt_max` (`dt_max` the fixed step,
@@ -25,7 +26,7 @@
 //! the spacing.
 
 use super::definition::RunConfig;
-use crate::scene::Probe;
+use crate::scene::{Built, Probe};
 use crate::setup;
 use crate::sim::eos::EquationOfState;
 use crate::sim::method::{Boundary, Eos, Integrator, TimeStep, Viscosity};
@@ -90,11 +91,15 @@ fn refuse(key: &str, message: String) -> Refusal {
 /// 330 per neighbour).
 pub fn bytes_per_particle(cfg: &RunConfig, radius: f64, dx: f64) -> f64 {
     let base = 400.0;
-    if cfg.method.integrator == Integrator::Stokes {
-        base + 500.0 * std::f64::consts::PI * (radius / dx).powi(2)
-    } else {
-        base
+    if cfg.method.integrator != Integrator::Stokes {
+        return base;
     }
+    let r = radius / dx;
+    let neighbours = match cfg.scene.dim() {
+        3 => 4.0 / 3.0 * std::f64::consts::PI * r.powi(3),
+        _ => std::f64::consts::PI * r.powi(2),
+    };
+    base + 500.0 * neighbours
 }
 
 /// This machine's physical memory (bytes), from `MemTotal` in `/proc/meminfo`.
@@ -135,7 +140,10 @@ pub fn check(cfg: &RunConfig, checks: &Checks) -> Result<Size, Refusal> {
     // 1. Derived numbers, each with the factors it is made of. The spacing is given, or
     // follows from the fluid region and the particle count as `sqrt(A / n)`.
     let dx = scene.spacing();
-    let area = scene.fluid_area();
+    let dim = scene.dim() as i32;
+    // The fluid's cross-section (m^2) and its volume (m^3 in 3-D; the area in 2-D).
+    let area = scene.kind().fluid_area();
+    let volume = scene.fluid_volume();
     let fluid_height = scene.fluid_height();
     let fluid_width = area / fluid_height;
     let given = field("n_particles")
@@ -144,11 +152,11 @@ pub fn check(cfg: &RunConfig, checks: &Checks) -> Result<Size, Refusal> {
     let dx_factors: Vec<Factor> = if field("spacing").is_some() {
         vec![factor(sizing, dx)]
     } else {
-        let count = (area / dx / dx).max(given);
+        let count = (volume / dx.powi(dim)).max(given);
         [fluid_width, fluid_height]
             .into_iter()
             .filter_map(length)
-            .chain([factor(sizing, count.sqrt())])
+            .chain([factor(sizing, count.powf(1.0 / f64::from(dim)))])
             .collect()
     };
     let h = method.h.unwrap_or(method.h_factor * dx);
@@ -183,10 +191,14 @@ pub fn check(cfg: &RunConfig, checks: &Checks) -> Result<Size, Refusal> {
         .unwrap_or(1.0)
         .max(1.0);
     let rho0 = physics.rest_density;
-    let [width, height] = scene.container_size();
+    let size = scene.container_size();
+    let (width, height) = (size[0], size[1]);
+    // The breadth along `z`, in 3-D only.
+    let breadth = size.get(2).copied();
     // A container side that is no key of its own (the sloped bed's rise) is the scene's.
-    let container: Vec<Factor> = [width, height]
-        .into_iter()
+    let container: Vec<Factor> = size
+        .iter()
+        .copied()
         .map(|v| length(v).unwrap_or_else(|| factor("scene", v)))
         .collect();
     let densities = [
@@ -199,8 +211,8 @@ pub fn check(cfg: &RunConfig, checks: &Checks) -> Result<Size, Refusal> {
         ("the kernel support radius", support, h_all.clone()),
         ("the sound speed c0", c0, c0_factors),
         (
-            "the particle mass rho0 dx^2",
-            rho0 * dx * dx,
+            "the particle mass rho0 dx^dim",
+            rho0 * dx.powi(dim),
             [&[factor("physics.rest_density", rho0)][..], &dx_factors].concat(),
         ),
         (
@@ -246,11 +258,21 @@ pub fn check(cfg: &RunConfig, checks: &Checks) -> Result<Size, Refusal> {
         Boundary::Liu2003 { .. } => 1.0,
         _ => (support / dx).ceil(),
     };
-    let fluid = (area / (dx * dx)).max(given);
-    let walls = layers * (2.0 * (width + height) / dx + 8.0 * layers);
+    let fluid = (volume / dx.powi(dim)).max(given);
+    // Wall layers along the perimeter (2-D) or over the faces of the box (3-D), with the
+    // corners the layers add.
+    let walls = match breadth {
+        None => layers * (2.0 * (width + height) / dx + 8.0 * layers),
+        Some(b) => {
+            let faces = 2.0 * (width * height + width * b + height * b) / (dx * dx);
+            let edges = 4.0 * (width + height + b) / dx;
+            layers * (faces + 2.0 * layers * edges + 8.0 * layers * layers)
+        }
+    };
     let thick = (layers + 1.0) * dx;
     let cells = ((width + 2.0 * thick) / radius).ceil().max(1.0)
-        * ((1.5 * height + 2.0 * thick) / radius).ceil().max(1.0);
+        * ((1.5 * height + 2.0 * thick) / radius).ceil().max(1.0)
+        * breadth.map_or(1.0, |b| ((b + 2.0 * thick) / radius).ceil().max(1.0));
     let memory = physical_memory().unwrap_or(ASSUMED_MEMORY);
     let per_particle = bytes_per_particle(cfg, radius, dx);
     // Fluid particles follow the spacing; wall layers and cells follow the spacing, the
@@ -340,9 +362,11 @@ pub fn check(cfg: &RunConfig, checks: &Checks) -> Result<Size, Refusal> {
 
     // 4. The built scene.
     let ctx = setup::context(scene, method, physics, cfg.run.seed);
-    let built = scene.build(&ctx);
-    let n_fluid = built.particles.n_fluid();
-    let n_particles = built.particles.len();
+    let built = match scene.dim() {
+        3 => Counted::of(scene.build::<3>(&ctx)),
+        _ => Counted::of(scene.build::<2>(&ctx)),
+    };
+    let (n_fluid, n_particles) = (built.n_fluid, built.n_particles);
     let span = width.max(height);
     // A length far smaller than the container is to blame, else an unusual h (or h over dx),
     // else the spacing.
@@ -398,20 +422,24 @@ pub fn check(cfg: &RunConfig, checks: &Checks) -> Result<Size, Refusal> {
             ));
         }
     }
-    let domain = built.domain.size();
+    let domain = &built.domain;
     let cell = radius * (1.0 + 1e-9);
     let mut cells = 1.0;
-    for axis in 0..2 {
-        let n = if built.domain.periodic[axis] {
+    for (axis, &periodic) in built.periodic.iter().enumerate() {
+        let n = if periodic {
             (domain[axis] / cell).floor()
         } else {
             (domain[axis] / cell).ceil().max(1.0)
         };
-        if built.domain.periodic[axis] && n < 3.0 {
+        if periodic && n < 3.0 {
+            let (key, what) = match axis {
+                2 => ("scene.breadth", "breadth"),
+                _ => ("scene.width", "width"),
+            };
             return Err(refuse(
-                "scene.width",
+                key,
                 format!(
-                    "the periodic width ({} m) holds fewer than three neighbour radii \
+                    "the periodic {what} ({} m) holds fewer than three neighbour radii \
                      ({} m): refine the spacing or shrink h",
                     num(domain[axis]),
                     num(radius)
@@ -439,6 +467,31 @@ pub fn check(cfg: &RunConfig, checks: &Checks) -> Result<Size, Refusal> {
         cells: cells as u64,
         min_steps: steps as u64,
     })
+}
+
+/// What step 4 reads of a built scene, in any dimension.
+struct Counted {
+    n_fluid: usize,
+    n_particles: usize,
+    spacing: f64,
+    probe: Probe,
+    /// The domain's extent along each axis (m).
+    domain: Vec<f64>,
+    /// Whether each axis is periodic.
+    periodic: Vec<bool>,
+}
+
+impl Counted {
+    fn of<const D: usize>(built: Built<D>) -> Counted {
+        Counted {
+            n_fluid: built.particles.n_fluid(),
+            n_particles: built.particles.len(),
+            spacing: built.spacing,
+            probe: built.probe,
+            domain: built.domain.size().0.to_vec(),
+            periodic: built.domain.periodic.to_vec(),
+        }
+    }
 }
 
 /// The key among `factors` whose value is farthest from 1 in order of magnitude (a value

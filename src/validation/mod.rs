@@ -2,7 +2,10 @@
 //!
 //! Each case is an ordinary experiment definition in `experiments/validation/` with a
 //! `[validation]` table naming the case (the metric) and its quick form; its variants are the
-//! method families and its sweep over `scene.spacing` the resolutions. The runs go through the
+//! method families and its sweep over `scene.spacing` the resolutions. A case's 3-D form
+//! (`scene.dim = 3`) is a definition of its own named `<case>_3d`, measured by the same
+//! metrics (in 3-D: the front and column along the tank, over its breadth; pressures over the
+//! whole floor), with rows of that name in `validation.csv`. The runs go through the
 //! same runner and output layout as `sphlab run`; the metrics are then computed from each
 //! run's `diagnostics.csv` and written to `validation.csv`, one row per run, and to
 //! `<case>/comparison.csv` (simulated curves beside the reference points).
@@ -36,6 +39,7 @@ pub mod reference;
 
 pub use crate::experiment::definition::{Case, Quick, Section};
 
+pub use crate::experiment::runner::fit_initial_growth;
 use crate::experiment::runner::{self, Options, Outcome, Status};
 use crate::experiment::{sweep, DefinitionError, Experiment, RunSpec};
 use crate::output::csv::{
@@ -95,7 +99,7 @@ pub struct Metrics {
 /// One row of `validation.csv`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
-    /// Case name.
+    /// Case name: the case (`hydrostatic`, ...), or `<case>_3d` for its 3-D form.
     pub case: String,
     /// Method family (the variant's name).
     pub method: String,
@@ -320,14 +324,16 @@ pub fn load(dir: &Path, only: &[String], quick: bool) -> Result<Vec<Loaded>, Def
                 "a validation case needs a [validation] table (case, quick)".into(),
             ));
         };
-        if full.header.name != section.case.name() {
+        let dim = full.runs.first().map_or(2, |r| r.config.scene.dim());
+        let label = match dim {
+            3 => format!("{}_3d", section.case.name()),
+            _ => section.case.name().to_string(),
+        };
+        if full.header.name != label {
             return Err(fail(
                 &file,
                 Some("name"),
-                format!(
-                    "a validation case is named after its case: `{}`",
-                    section.case.name()
-                ),
+                format!("a validation case is named after its case (in 3-D with `_3d`): `{label}`"),
             ));
         }
         if let Some(run) = full.runs.first() {
@@ -351,7 +357,7 @@ pub fn load(dir: &Path, only: &[String], quick: bool) -> Result<Vec<Loaded>, Def
                 "a validation case sweeps `scene.spacing` (its resolutions)".into(),
             ));
         }
-        if !only.is_empty() && !only.iter().any(|c| c == section.case.name()) {
+        if !only.is_empty() && !only.iter().any(|c| *c == label || c == section.case.name()) {
             continue;
         }
         let experiment = if quick {
@@ -386,7 +392,10 @@ pub fn load(dir: &Path, only: &[String], quick: bool) -> Result<Vec<Loaded>, Def
         });
     }
     for c in only {
-        if !cases.iter().any(|l| l.section.case.name() == c) {
+        if !cases
+            .iter()
+            .any(|l| l.section.case.name() == c || l.experiment.header.name == *c)
+        {
             let names: Vec<&str> = Case::ALL.iter().map(|c| c.name()).collect();
             return Err(fail(
                 dir,
@@ -415,7 +424,10 @@ pub fn run(cases: &[Loaded], opts: &Options, quick: bool) -> std::io::Result<Vec
                 .find(|s| s.id == outcome.id)
                 .expect("every outcome is of a run of the experiment");
             let diagnostics = root.join("runs").join(&spec.id).join("diagnostics.csv");
-            let (row, points) = evaluate(case.section.case, spec, outcome, &diagnostics, quick)?;
+            let (mut row, points) =
+                evaluate(case.section.case, spec, outcome, &diagnostics, quick)?;
+            // The case's own name: `<case>`, or `<case>_3d` for its 3-D form.
+            row.case.clone_from(&exp.header.name);
             for p in points {
                 comparison.push(vec![
                     row.run_id.clone(),
@@ -676,60 +688,6 @@ pub fn main_peak(curve: &[(f64, f64)]) -> Option<(f64, f64)> {
     let tv = tv.clamp(t0, t2);
     let yv = y1 + d0 * (tv - t1) + curvature * (tv - t0) * (tv - t1);
     Some((tv, yv.max(y1)))
-}
-
-/// Initial growth rate `σ0 = d ln y / dt` at the first point `t0`: the linear coefficient of
-/// the least-squares quadratic `ln y ≈ c0 + σ0 (t - t0) + c2 (t - t0)²` over the points with
-/// `t <= t_max` (at least four, all positive). The quadratic term takes up the acceleration
-/// of a growth that is not purely exponential, which a straight line through `ln y` would
-/// fold into its slope: on the reference solution of van Keken 1a
-/// ([`reference::VAN_KEKEN_1A_CURVE`]) over `t <= t_peak / 4` the straight line gives
-/// 0.011384 (+4.1 % on linear theory's 0.01094019), this 0.010918 (-0.2 %).
-pub fn fit_initial_growth(curve: &[(f64, f64)], t_max: f64) -> Option<f64> {
-    let t0 = curve.first()?.0;
-    let pts: Vec<(f64, f64)> = curve
-        .iter()
-        .filter(|p| p.0 <= t_max && p.1 > 0.0)
-        .map(|&(t, y)| (t - t0, y.ln()))
-        .collect();
-    let span = pts.iter().map(|p| p.0).fold(0.0, f64::max);
-    if pts.len() < 4 || !(span > 0.0) {
-        return None;
-    }
-    // Normal equations in s = (t - t0) / span, for conditioning.
-    let mut a = [[0.0f64; 3]; 3];
-    let mut b = [0.0f64; 3];
-    for &(t, ly) in &pts {
-        let s = t / span;
-        let basis = [1.0, s, s * s];
-        for r in 0..3 {
-            b[r] += basis[r] * ly;
-            for c in 0..3 {
-                a[r][c] += basis[r] * basis[c];
-            }
-        }
-    }
-    solve3(a, b).map(|c| c[1] / span)
-}
-
-/// The solution of the 3x3 system `a x = b` by Cramer's rule; `None` when `a` is singular.
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(&a);
-    if !(d.abs() > 0.0) {
-        return None;
-    }
-    Some(std::array::from_fn(|c| {
-        let mut m = a;
-        for r in 0..3 {
-            m[r][c] = b[r];
-        }
-        det(&m) / d
-    }))
 }
 
 /// [`rms_relative_error`] of `simulated` against `reference`; also appends the simulated

@@ -25,15 +25,15 @@ time_step = { cfl = { courant = 0.4, max_dt = 0.005 } }
 dfsph = { divergence_tolerance = 1e-5 }
 "#;
 
-fn setup(scene: &str, method: &str) -> Setup {
+fn setup(scene: &str, method: &str) -> Setup<2> {
     let scene: Scene = toml::from_str(scene).expect("scene parses");
     let method: Method = toml::from_str(method).expect("method parses");
     method.validate().expect("method is valid");
-    build(&scene, &method, &Physics::default(), &Limits::default(), 1)
+    build::<2>(&scene, &method, &Physics::default(), &Limits::default(), 1)
 }
 
 /// Runs to `end` s, calling `each` on every step's diagnostics.
-fn run_to(s: &mut Setup, end: f64, mut each: impl FnMut(&sphlab::diagnostics::Diagnostics)) {
+fn run_to(s: &mut Setup<2>, end: f64, mut each: impl FnMut(&sphlab::diagnostics::Diagnostics)) {
     while s.sim.time < end {
         if let Err(f) = s.sim.advance() {
             panic!("failed at step {}: {f}", s.sim.step);

@@ -27,5 +27,6 @@ mod shards;
 mod slurm;
 mod stokes;
 mod sweeps;
+mod three_d;
 mod validation;
 mod validation_charts;
