@@ -75,6 +75,8 @@ pub struct Diagnostics {
     pub vrms: f64,
     /// Statistics of the creeping-flow solve of the step.
     pub solver: Option<crate::sim::stokes::SolveStats>,
+    /// Statistics of the DFSPH solves of the step.
+    pub dfsph: Option<crate::sim::dfsph::Stats>,
     /// Salt exposures at the surface (down-building).
     pub surface_diapirs: Option<f64>,
     /// Mean distance between neighbouring exposures (m).
@@ -221,7 +223,7 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
         "density_rms_error",
         "relative",
         "hydrostatic: RMS over the fluid of `(ρ - ρ_h(y)) / ρ0`, `ρ_h` the equation of \
-         state's density at `ρ0 g (H - y)`",
+         state's density at `ρ0 g (H - y)` (dfsph: `ρ0`)",
         |d| d.density_rms_error,
     ),
     number(
@@ -304,6 +306,38 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
          Green 1937)",
         |d| d.velocity_l2_error,
     ),
+    number(
+        "density_iterations",
+        "count",
+        "dfsph: iterations of the step's constant-density solve",
+        |d| Some(f64::from(d.dfsph?.density_iterations)),
+    ),
+    number(
+        "divergence_iterations",
+        "count",
+        "dfsph: iterations of the step's divergence-free solve",
+        |d| Some(f64::from(d.dfsph?.divergence_iterations)),
+    ),
+    number(
+        "density_solve_error",
+        "relative",
+        "dfsph: mean over the fluid of the predicted compression `max(ρ*_i/ρ0_i - 1, 0)` \
+         left by the constant-density solve (Bender & Koschier 2017)",
+        |d| Some(d.dfsph?.density_error),
+    ),
+    number(
+        "divergence_solve_error",
+        "relative",
+        "dfsph: mean over the fluid of the compression over one step `max(dt Dρ_i/Dt / ρ0_i, \
+         0)` left by the divergence-free solve",
+        |d| Some(d.dfsph?.divergence_error),
+    ),
+    number(
+        "viscosity_iterations",
+        "count",
+        "dfsph: conjugate-gradient iterations of the implicit viscosity (empty without it)",
+        |d| Some(f64::from(d.dfsph?.viscosity_iterations?)),
+    ),
 ];
 
 /// Measures the state of `sim`.
@@ -349,6 +383,7 @@ pub fn measure<const D: usize>(sim: &Simulation<D>, probe: &Probe) -> Diagnostic
         d.vrms = (vol_v2 / vol).sqrt();
     }
     d.solver = sim.stokes.as_ref().map(|s| s.stats);
+    d.dfsph = sim.dfsph.as_ref().map(|s| s.stats);
     if n > 0 {
         d.mean_density = rho_sum / n as f64;
         d.mean_density_error = err_sum / n as f64;
@@ -410,7 +445,11 @@ pub fn measure<const D: usize>(sim: &Simulation<D>, probe: &Probe) -> Diagnostic
                     let y = p.pos[i][1];
                     let reference = rest[0] * g.norm() * (depth - y);
                     sq += ((p.p[i] - reference) / scale).powi(2);
-                    let rho_h = sim.params.eos.density(reference, rest[0]);
+                    // DFSPH is incompressible: its hydrostatic density is the rest density.
+                    let rho_h = match sim.dfsph {
+                        Some(_) => rest[0],
+                        None => sim.params.eos.density(reference, rest[0]),
+                    };
                     sq_rho += ((p.rho[i] - rho_h) / rest[0]).powi(2);
                     if y < 2.0 * dx {
                         nb += 1;

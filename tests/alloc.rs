@@ -1,6 +1,6 @@
 //! A warm simulation step allocates nothing: a counting global allocator (which needs a test
 //! binary of its own) counts heap allocations during steps after a warm-up, for WCSPH and the
-//! report's method, on 1 and 2 threads, in 2-D and in 3-D.
+//! report's method, on 1 and 2 threads, in 2-D and in 3-D, and for DFSPH in 2-D.
 
 use sphlab::physics::Physics;
 use sphlab::scene::Scene;
@@ -53,6 +53,12 @@ integrator = "forward_euler"
 time_step = { fixed = { dt = 1e-5 } }
 "#;
 
+const DFSPH: &str = r#"
+integrator = "dfsph"
+h_factor = 1.0
+time_step = { cfl = { courant = 0.4, max_dt = 0.001 } }
+"#;
+
 /// The dam break at spacing 0.05 m in 2-D; in 3-D at 0.1 m in a tank 0.4 m broad.
 fn allocations_in_warm_steps<const D: usize>(method: &str, threads: usize) -> usize {
     let text = if D == 3 {
@@ -98,6 +104,13 @@ fn warm_steps_allocate_nothing() {
     let v: Vec<u64> = Vec::with_capacity(16);
     COUNTING.store(false, Ordering::SeqCst);
     assert!(ALLOCATIONS.load(Ordering::SeqCst) >= 1 && v.capacity() >= 16);
+    for threads in [1, 2] {
+        let n = allocations_in_warm_steps::<2>(DFSPH, threads);
+        assert_eq!(
+            n, 0,
+            "dfsph in 2-D on {threads} threads: {n} allocations in 10 warm steps"
+        );
+    }
     for (name, method) in [("wcsph", WCSPH), ("report", REPORT)] {
         for threads in [1, 2] {
             for (dim, n) in [

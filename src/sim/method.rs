@@ -5,6 +5,7 @@
 //! `integrate/verlet.rs`, ...), re-exported here. Each field documents its default; the
 //! defaults are the cheapest sound choice.
 
+use super::dfsph::Dfsph;
 pub use super::forces::boundary::{Boundary, LennardJones, LjCutoff};
 pub use super::forces::density::diffusion::DensityDiffusion;
 pub use super::forces::density::Density;
@@ -142,6 +143,9 @@ pub struct Method {
     /// [`Stokes::default`].
     #[serde(default)]
     pub stokes: Option<Stokes>,
+    /// DFSPH solver parameters, for `integrator = "dfsph"`; default [`Dfsph::default`].
+    #[serde(default)]
+    pub dfsph: Option<Dfsph>,
 }
 
 fn default_kernel() -> KernelKind {
@@ -174,6 +178,7 @@ impl Default for Method {
             time_step: TimeStep::default(),
             relaxation: None,
             stokes: None,
+            dfsph: None,
         }
     }
 }
@@ -236,6 +241,9 @@ impl Method {
         if self.stokes.is_some() && self.integrator != Integrator::Stokes {
             return Err("method.stokes is only used with method.integrator = \"stokes\"".into());
         }
+        if self.dfsph.is_some() && self.integrator != Integrator::Dfsph {
+            return Err("method.dfsph is only used with method.integrator = \"dfsph\"".into());
+        }
         self.integrator.check(self)?;
         self.time_step.check()
     }
@@ -243,6 +251,11 @@ impl Method {
     /// The creeping-flow parameters in effect with `integrator = "stokes"`.
     pub fn stokes_params(&self) -> Stokes {
         self.stokes.unwrap_or_default()
+    }
+
+    /// The DFSPH parameters in effect with `integrator = "dfsph"`.
+    pub fn dfsph_params(&self) -> Dfsph {
+        self.dfsph.unwrap_or_default()
     }
 }
 

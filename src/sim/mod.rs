@@ -2,6 +2,7 @@
 //! neighbour search, integration schemes and the stability monitor. It knows nothing of TOML
 //! files, CSV or Rerun.
 
+pub mod dfsph;
 pub mod domain;
 pub mod eos;
 pub mod evaluate;

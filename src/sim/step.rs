@@ -3,6 +3,7 @@
 //! evaluation of the method's forces ([`crate::sim::evaluate`]); [`Simulation`] owns every
 //! buffer, so a warm step allocates nothing.
 
+use super::dfsph;
 use super::domain::{Domain, Mirror, Walls};
 use super::eos::EquationOfState;
 use super::evaluate::{self, Evaluate, Work};
@@ -65,6 +66,8 @@ pub struct Simulation<const D: usize> {
     pub stokes: Option<stokes::Solver<D>>,
     /// A failure of an implicit solve, reported by [`Simulation::advance`].
     pub(crate) solver_error: Option<stokes::SolveError>,
+    /// The incompressible solver, with `integrator = "dfsph"`.
+    pub dfsph: Option<dfsph::Solver<D>>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -96,6 +99,12 @@ impl<const D: usize> Simulation<D> {
                 .map(|lj| lj.range().max(support))
                 .unwrap_or(support),
         };
+        let dfsph = (method.integrator == super::method::Integrator::Dfsph).then(|| {
+            dfsph::Solver::new(
+                method.dfsph_params(),
+                dfsph::Setup::new(&method, &params, domain),
+            )
+        });
         // Neighbour lists with a skin for the schemes that step the SPH evaluation.
         let skin = if method.integrator.evaluates() {
             method.neighbour_skin * support
@@ -128,6 +137,7 @@ impl<const D: usize> Simulation<D> {
             forces,
             stokes,
             solver_error: None,
+            dfsph,
         };
         // Densities, pressures and rates (or the creeping-flow velocity) of the initial state,
         // so step 0 is measured like every other.
@@ -146,6 +156,9 @@ impl<const D: usize> Simulation<D> {
     pub fn mean_neighbours(&self) -> f64 {
         if let Some(solver) = &self.stokes {
             return solver.mean_neighbours(&self.particles, &self.params.mirrors, self.support());
+        }
+        if let Some(solver) = &self.dfsph {
+            return solver.mean_neighbours(&self.particles);
         }
         let (mut s, mut n) = (0u64, 0u64);
         for (k, &c) in self.particles.kind.iter().zip(&self.work.neighbours) {
@@ -173,6 +186,13 @@ impl<const D: usize> Simulation<D> {
             };
             return Err(Failure {
                 reason: Reason::SolverFailed { what },
+                step: self.step,
+                time: self.time,
+            });
+        }
+        if let Some(e) = self.dfsph.as_mut().and_then(|s| s.take_failure()) {
+            return Err(Failure {
+                reason: e.reason(),
                 step: self.step,
                 time: self.time,
             });

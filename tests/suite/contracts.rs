@@ -268,8 +268,9 @@ fn column_documentation_is_generated_from_the_definitions() {
 
 /// Four quick runs that between them give (nearly) every diagnostics column a value: a dam
 /// break (front, residual column), a hydrostatic tank (pressure and density errors), a
-/// down-building box on the creeping-flow integrator (interface, surface, solver) and a
-/// Taylor-Green vortex (the velocity against the analytical field).
+/// down-building box on the creeping-flow integrator (interface, surface, solver), a
+/// Taylor-Green vortex (the velocity against the analytical field) and a dam break on DFSPH
+/// (its solves).
 const EVERY_PROBE: &str = r#"
 name = "every_probe"
 [scene]
@@ -298,6 +299,10 @@ method = { integrator = "stokes", h_factor = 2.0, time_step = { cfl = { courant 
 name = "taylor_green"
 scene = { kind = "taylor_green", spacing = 0.1 }
 physics = { gravity = [0.0, 0.0], viscosity = 0.1 }
+
+[[variant]]
+name = "dfsph"
+method = { integrator = "dfsph", h_factor = 1.0, time_step = { cfl = { courant = 0.4, max_dt = 0.001 } } }
 "#;
 
 /// What the analysis read: a line `run<TAB>id<TAB>summary keys<TAB>diagnostics columns`
@@ -355,15 +360,16 @@ fn the_analysis_reads_and_draws_every_column_the_writer_writes() {
             }
         }
     }
-    // Between them the four runs give every diagnostics column a value but
-    // `diapir_spacing` (it needs two diapirs at the surface, which takes a long run), and
+    // Between them the five runs give every diagnostics column a value but
+    // `diapir_spacing` (it needs two diapirs at the surface, which takes a long run) and
+    // `viscosity_iterations` (DFSPH's implicit viscosity, not yet validated), and
     // each column with a value (but the time axis itself) is drawn against time; the
     // others are not.
     let analysis = root.join("analysis");
     for c in sphlab::diagnostics::COLUMNS {
         let valued = with_values.iter().any(|n| n == c.name);
         assert!(
-            valued || c.name == "diapir_spacing",
+            valued || c.name == "diapir_spacing" || c.name == "viscosity_iterations",
             "no run gave `{}` a value",
             c.name
         );

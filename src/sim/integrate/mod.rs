@@ -82,4 +82,5 @@ integrators! {
     Clavet2005 => clavet2005::Clavet2005,
     Symplectic => verlet::SymplecticVerlet,
     Stokes => creeping_flow::CreepingFlow,
+    Dfsph => bender_koschier2015::BenderKoschier2015,
 }

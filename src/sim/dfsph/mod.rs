@@ -1,0 +1,584 @@
+//! Divergence-free SPH (DFSPH; Bender & Koschier 2015, "Divergence-free smoothed particle
+//! hydrodynamics", SCA; 2017, "Divergence-free SPH for incompressible and viscous fluids",
+//! IEEE TVCG 23): incompressible flow with an implicit pressure, selected with
+//! `method.integrator = "dfsph"` and tuned in `[method.dfsph]` ([`Dfsph`]).
+//!
+//! Each step ([`Solver::prepare`], the step size, [`Solver::step`]):
+//! 1. non-pressure accelerations `a_i` (gravity, an explicit viscosity), from which the CFL
+//!    step is sized ([`Solver::cfl`]);
+//! 2. `v* = v + dt a`, then, with `[method.dfsph] viscosity`, the implicit viscosity solve;
+//! 3. the constant-density solve: pressures that make the density predicted at the end of
+//!    the step, `C_i + dt Σ_j V_j (v_i - v_j)·∇W_ij`, the rest density;
+//! 4. `x' = x + dt v`; neighbour lists (kernel gradients cached for every iteration),
+//!    constraints and Jacobi factors at `x'`;
+//! 5. the divergence-free solve: pressures that make `Dρ_i/Dt = 0` with the new velocities.
+//!
+//! Discretisation (`d` the dimension, sums over neighbours `j` within the support):
+//! - every particle has the volume `V = 1/δ0` of the lattice it starts on, `δ0 = Σ W(|x_n|)`
+//!   over the points `x_n` of a square (cubic) lattice of spacing `dx`, self included, so
+//!   that a lattice at rest is exactly at rest density; wall particles take Akinci et al.'s
+//!   (2012, "Versatile rigid-fluid coupling for incompressible SPH", ACM TOG 31) volume
+//!   `V_b = 1/Σ_b' W_bb'` over the walls, capped at `V`;
+//! - the density constraint is on the number density (the volume form of Solenthaler &
+//!   Pajarola 2008), the same for every fluid whatever its rest density:
+//!   `C_i = Σ_j V_j W_ij - 1` (self and walls included), `ρ_i = ρ0_i (1 + C_i)`;
+//! - the pressure force is symmetric,
+//!   `a_i = -(κ V_i/m_i) [Σ_f V_f (p_i + p_f) ∇W_if + Σ_b V_b (p_i + p_b) ∇W_ib]`, `f` fluid,
+//!   `b` wall, `m_i = ρ0_i V_i`, `κ` the lattice factor that makes it exact for a linear
+//!   pressure; in the density solve a wall's pressure is extrapolated from the fluid with
+//!   the hydrostatic term (Adami, Hu & Adams 2012), in the divergence-free solve mirrored
+//!   (`p_b = p_i`, Akinci et al. 2012);
+//! - a Jacobi iteration on the pressures, as Bender & Koschier, with the exact diagonal:
+//!   `ΔC_i = -dt² Δp_i/α_i` with
+//!   `1/α_i = κ V_i [(G_i + S_i)·(G_i + 2 S_i)/m_i + Σ_f V_f² |∇W_if|²/m_f]`,
+//!   `G_i = Σ_f V_f ∇W_if`, `S_i = Σ_b V_b ∇W_ib`; each iteration sets
+//!   `p_i ← max(0, p_i + ω α_i e_i/dt²)` from the remaining error `e_i` (relaxed by `ω`,
+//!   see `lists`) and moves the velocities by the change. Pressures never pull (`p >= 0`):
+//!   a free surface needs no condition and fluid does not stick to walls;
+//! - each solve stops when the mean over the fluid of the complementarity residual (a
+//!   compression, or an expansion of a particle whose pressure can still be lowered) is at
+//!   most its tolerance, and starts from its pressures of the previous step (warm start);
+//!   the first density solve starts from the still-water pressure, the weight of the fluid
+//!   above each particle; the density solve's pressure is the fluid's pressure `p`;
+//! - the stored density is `ρ0_i max(1 + C_i, 1)`: a particle at a free surface, whose kernel
+//!   support is cut, is not an expanded incompressible fluid.
+//!
+//! Time step: `dt = min(C h / |v|_max, C_f sqrt(h / |a|_max), C_ν h² / ν, max_dt)` with
+//! `method.time_step = { cfl = { courant = C, force = C_f, viscous = C_ν, max_dt } }` (or
+//! a fixed step), `a` the non-pressure acceleration and the viscous limit only with an
+//! explicit viscosity: no sound speed enters.
+
+mod lists;
+mod pressure;
+mod viscosity;
+
+use super::domain::Domain;
+use super::integrate::time_step::Cfl;
+use super::kernel::Kernel;
+use super::method::{optional_tag, Method, Viscosity};
+use super::neighbours::CellGrid;
+use super::particles::Particles;
+use super::stability::Reason;
+use super::step::Params;
+use super::vector::Vector;
+use lists::Lists;
+use serde::{Deserialize, Serialize};
+
+/// Smallest work unit handed to a rayon worker; results do not depend on it.
+const MIN_CHUNK: usize = 256;
+
+/// Fewest iterations of the constant-density solve in a step (SPlisHSPlasH's): the
+/// tolerance bounds the mean error, and a particle compressed while the mean is within it
+/// (the corner of a free surface at a wall, the bottom row under a column) would otherwise
+/// gather compression over many steps and be pushed out all at once.
+const MIN_DENSITY_ITERATIONS: u32 = 2;
+
+/// Fewest iterations of the divergence-free solve in a step (SPlisHSPlasH's).
+const MIN_DIVERGENCE_ITERATIONS: u32 = 1;
+
+/// A fluid fills its container when every particle's neighbourhood holds at least this
+/// fraction of the rest volume at the start (`Σ_j V_j W_ij >= 0.99`).
+const FILLED: f64 = 0.99;
+
+/// Parameters of the DFSPH solver (`[method.dfsph]`, with `integrator = "dfsph"`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dfsph {
+    /// The constant-density solve stops when the mean predicted compression
+    /// `mean(max(ρ*/ρ0 - 1, 0))` is at most this; default 1e-4 (0.01 %, SPlisHSPlasH's
+    /// default).
+    #[serde(default = "default_density_tolerance")]
+    pub density_tolerance: f64,
+    /// The divergence-free solve stops when the mean compression rate over one step,
+    /// `mean(max(dt Dρ/Dt / ρ0, 0))`, is at most this; default 1e-3 (0.1 %, SPlisHSPlasH's
+    /// default).
+    #[serde(default = "default_divergence_tolerance")]
+    pub divergence_tolerance: f64,
+    /// Most iterations of the constant-density solve in a step; default 100. A solve that
+    /// has not reached its tolerance by then goes on from its pressure in the next step (the
+    /// warm start), as SPlisHSPlasH's does; see `max_unconverged_steps`.
+    #[serde(default = "default_iterations")]
+    pub max_density_iterations: u32,
+    /// Most iterations of the divergence-free solve in a step; default 100 (as above).
+    #[serde(default = "default_iterations")]
+    pub max_divergence_iterations: u32,
+    /// A run ends as unstable (`solver_failed`, naming the solve, its error and tolerance)
+    /// when a solve misses its tolerance at its iteration cap in more than this many
+    /// consecutive steps; default 20.
+    #[serde(default = "default_unconverged")]
+    pub max_unconverged_steps: u32,
+    /// Start each solve from the pressures of the previous step; default true.
+    #[serde(default = "yes")]
+    pub warm_start: bool,
+    /// The implicit viscosity solve; default none. The fluids' viscosities are
+    /// `physics.viscosity` (and `viscosity_ratio` for the second fluid) times their rest
+    /// densities. An explicit viscosity is `method.viscosity = "morris1997"` instead.
+    #[serde(default, deserialize_with = "optional_tag")]
+    pub viscosity: Option<ImplicitViscosity>,
+}
+
+/// An implicit viscosity for the DFSPH solver.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ImplicitViscosity {
+    /// Weiler, Koschier, Brand & Bender (2018), "A physically consistent implicit viscosity
+    /// solver for SPH fluids", CGF 37: the viscous force
+    /// `F_i = 2 (d + 2) Σ_j V_i V_j μ_ij (v_ij · r_ij)/(r_ij² + 0.01 h²) ∇W_ij`
+    /// (`μ_ij` the harmonic mean of the two dynamic viscosities, a wall particle at rest with
+    /// the fluid's: no-slip) taken at the end of the step, `(M - dt F) v = M v*`, solved by
+    /// conjugate gradients with a diagonal preconditioner from `v*`. The operator is
+    /// symmetric positive definite, so the solve has no step limit.
+    Weiler2018 {
+        /// The iterations stop when the residual's norm over the right-hand side's is at most
+        /// this; default 1e-4.
+        #[serde(default = "default_viscosity_tolerance")]
+        tolerance: f64,
+        /// Most iterations in a step; default 200.
+        #[serde(default = "default_viscosity_iterations")]
+        max_iterations: u32,
+    },
+}
+
+fn default_density_tolerance() -> f64 {
+    1e-4
+}
+fn default_divergence_tolerance() -> f64 {
+    1e-3
+}
+fn default_iterations() -> u32 {
+    100
+}
+fn default_unconverged() -> u32 {
+    20
+}
+fn default_viscosity_tolerance() -> f64 {
+    1e-4
+}
+fn default_viscosity_iterations() -> u32 {
+    200
+}
+fn yes() -> bool {
+    true
+}
+
+impl Default for Dfsph {
+    fn default() -> Self {
+        Dfsph {
+            density_tolerance: default_density_tolerance(),
+            divergence_tolerance: default_divergence_tolerance(),
+            max_density_iterations: default_iterations(),
+            max_divergence_iterations: default_iterations(),
+            max_unconverged_steps: default_unconverged(),
+            warm_start: true,
+            viscosity: None,
+        }
+    }
+}
+
+impl Dfsph {
+    /// Checks ranges; the message names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        for (key, v) in [
+            ("density_tolerance", self.density_tolerance),
+            ("divergence_tolerance", self.divergence_tolerance),
+        ] {
+            if !(v > 0.0) {
+                return Err(format!("method.dfsph.{key} must be > 0, got {v}"));
+            }
+        }
+        for (key, v) in [
+            ("max_density_iterations", self.max_density_iterations),
+            ("max_divergence_iterations", self.max_divergence_iterations),
+        ] {
+            if v == 0 {
+                return Err(format!("method.dfsph.{key} must be >= 1"));
+            }
+        }
+        if let Some(ImplicitViscosity::Weiler2018 {
+            tolerance,
+            max_iterations,
+        }) = self.viscosity
+        {
+            if !(tolerance > 0.0) {
+                return Err(format!(
+                    "method.dfsph.viscosity.weiler2018.tolerance must be > 0, got {tolerance}"
+                ));
+            }
+            if max_iterations == 0 {
+                return Err("method.dfsph.viscosity.weiler2018.max_iterations must be >= 1".into());
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What the solver needs of the scene and the physics, fixed for a run.
+#[derive(Clone, Debug)]
+pub struct Setup<const D: usize> {
+    /// Body force per unit mass (m/s^2).
+    pub gravity: Vector<D>,
+    /// Smoothing length (m).
+    pub h: f64,
+    /// Particle spacing of the lattice (m).
+    pub spacing: f64,
+    /// The domain, for nearest-image differences along periodic axes.
+    pub domain: Domain<D>,
+    /// Rest density of each fluid kind (kg/m^D).
+    pub rest_density: Vec<f64>,
+    /// Kinematic viscosity of each fluid kind (m^2/s).
+    pub viscosity: Vec<f64>,
+    /// Apply Morris et al.'s (1997) viscosity explicitly (`method.viscosity = "morris1997"`).
+    pub explicit_viscosity: bool,
+    /// A speed that bounds the step of a fluid at rest without body forces (m/s): the
+    /// reference sound speed.
+    pub c0: f64,
+}
+
+impl<const D: usize> Setup<D> {
+    /// The setup of a simulation's method and numbers.
+    pub fn new(method: &Method, params: &Params<D>, domain: Domain<D>) -> Self {
+        Setup {
+            gravity: params.gravity,
+            h: params.h,
+            spacing: params.spacing,
+            domain,
+            rest_density: params.rest_density.clone(),
+            viscosity: params.viscosity.clone(),
+            explicit_viscosity: matches!(method.viscosity, Some(Viscosity::Morris1997(_))),
+            c0: params.c0,
+        }
+    }
+}
+
+/// The weight of the fluid above each fluid particle, `p_i = |g| Σ_j ρ0_j dx (1 - δ_ij/2)`
+/// over the fluid particles `j` in the same column (across gravity, one spacing wide) at or
+/// above it along `-g`: the still-water pressure of a column at rest, for one fluid or
+/// layers of several. Walls are 0.
+fn still_water<const D: usize>(p: &mut Particles<D>, setup: &Setup<D>) {
+    let g = setup.gravity.norm();
+    let dx = setup.spacing;
+    let up = if g > 0.0 {
+        setup.gravity * (-1.0 / g)
+    } else {
+        Vector::ZERO
+    };
+    // (column key, height, weight of one particle, index), sorted by column then height.
+    let mut order: Vec<(Vec<i64>, f64, f64, usize)> = (0..p.len())
+        .filter(|&i| p.kind[i].is_fluid())
+        .map(|i| {
+            let x = p.pos[i];
+            let height = x.dot(up);
+            let across = x - up * height;
+            let key = (0..D).map(|a| (across[a] / dx).round() as i64).collect();
+            let weight = setup.rest_density[p.kind[i].index()] * g * dx;
+            (key, height, weight, i)
+        })
+        .collect();
+    order.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    p.p.iter_mut().for_each(|x| *x = 0.0);
+    let mut above = 0.0;
+    for (n, (key, _, weight, i)) in order.iter().enumerate() {
+        if n == 0 || order[n - 1].0 != *key {
+            above = 0.0;
+        }
+        p.p[*i] = above + 0.5 * weight;
+        above += weight;
+    }
+}
+
+/// Cost and convergence of the last step's solves.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    /// Iterations of the constant-density solve.
+    pub density_iterations: u32,
+    /// Iterations of the divergence-free solve.
+    pub divergence_iterations: u32,
+    /// Mean predicted compression `mean(max(ρ*/ρ0 - 1, 0))` after the density solve.
+    pub density_error: f64,
+    /// Mean compression over one step `mean(max(dt Dρ/Dt / ρ0, 0))` after the divergence solve.
+    pub divergence_error: f64,
+    /// Conjugate-gradient iterations of the implicit viscosity (none without it).
+    pub viscosity_iterations: Option<u32>,
+}
+
+/// A solve that did not reach its tolerance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NotConverged {
+    /// Which solve: `density`, `divergence` or `viscosity`.
+    pub solve: &'static str,
+    /// Iterations done.
+    pub iterations: u32,
+    /// The error left.
+    pub error: f64,
+    /// The tolerance.
+    pub tolerance: f64,
+}
+
+impl NotConverged {
+    /// The stability monitor's reason.
+    pub fn reason(&self) -> Reason {
+        Reason::NotConverged {
+            solve: self.solve,
+            iterations: self.iterations,
+            error: self.error,
+            tolerance: self.tolerance,
+        }
+    }
+}
+
+/// The solver: its parameters, the neighbour lists with cached kernel gradients, and every
+/// per-particle buffer (in the particles' order, permuted with them at each sort), so a warm
+/// step allocates nothing.
+pub struct Solver<const D: usize> {
+    params: Dfsph,
+    setup: Setup<D>,
+    lists: Lists<D>,
+    /// Pressure of the divergence-free solve (Pa), kept for its warm start.
+    divergence_pressure: Vec<f64>,
+    /// Pressure change of the current iteration (Pa), fluid and walls.
+    dp: Vec<f64>,
+    /// Extrapolated wall pressure changes of the current iteration (Pa).
+    wall_dp: Vec<f64>,
+    /// Per-particle error of the current iteration, summed in index order.
+    err: Vec<f64>,
+    /// Work vectors of the implicit viscosity.
+    cg: viscosity::Work<D>,
+    fluid: usize,
+    /// Statistics of the last step.
+    pub stats: Stats,
+    failed: Option<NotConverged>,
+    /// Consecutive steps in which the density and the divergence-free solve missed their
+    /// tolerance.
+    misses: [u32; 2],
+}
+
+impl<const D: usize> Solver<D> {
+    /// A solver for `n` particles; [`Solver::start`] builds its lists.
+    pub fn new(params: Dfsph, setup: Setup<D>) -> Self {
+        Solver {
+            params,
+            setup,
+            lists: Lists::default(),
+            divergence_pressure: Vec::new(),
+            dp: Vec::new(),
+            wall_dp: Vec::new(),
+            err: Vec::new(),
+            cg: viscosity::Work::default(),
+            fluid: 0,
+            stats: Stats::default(),
+            failed: None,
+            misses: [0; 2],
+        }
+    }
+
+    /// Prepares the first step: the wall volumes, the lists and densities at the initial
+    /// positions, and the initial pressure, the weight of the fluid above each particle
+    /// ([`still_water`]): the constant-density solve is warm-started from it, so a column
+    /// at rest is near its equilibrium from the first step (a Jacobi iteration from zero
+    /// would need of the order of the column's height in particles squared iterations).
+    pub fn start<K: Kernel<D>>(&mut self, k: K, p: &mut Particles<D>, grid: &mut CellGrid<D>) {
+        let n = p.len();
+        still_water(p, &self.setup);
+        self.fluid = p.n_fluid();
+        self.divergence_pressure = vec![0.0; n];
+        self.dp = vec![0.0; n];
+        self.wall_dp = vec![0.0; n];
+        self.err = vec![0.0; n];
+        self.lists.start(&k, p, grid, self.setup.spacing);
+        self.build(&k, p, grid);
+        // A fluid that fills its container (no particle at a free surface) starts with a
+        // background pressure, so that no wall pushes with less than the fluid's pressure
+        // at a lid.
+        let filled =
+            (0..p.len()).all(|i| !p.kind[i].is_fluid() || self.lists.sites[i].c >= FILLED - 1.0);
+        if filled {
+            let rho = self.setup.rest_density.iter().cloned().fold(0.0, f64::max);
+            let background = rho * self.setup.gravity.norm() * k.support();
+            for i in 0..p.len() {
+                if p.kind[i].is_fluid() {
+                    p.p[i] += background;
+                }
+            }
+        }
+    }
+
+    /// Mean number of neighbours (walls included, self excluded) of the fluid particles.
+    pub fn mean_neighbours(&self, p: &Particles<D>) -> f64 {
+        self.lists.mean_neighbours(p)
+    }
+
+    /// The failure of the last step's solves, if one did not converge.
+    pub fn take_failure(&mut self) -> Option<NotConverged> {
+        self.failed.take()
+    }
+
+    /// Sorts by cell and rebuilds lists, densities and factors at the current positions.
+    fn build<K: Kernel<D>>(&mut self, k: &K, p: &mut Particles<D>, grid: &mut CellGrid<D>) {
+        grid.sort(p);
+        self.lists
+            .permute(grid.permutation(), &mut self.divergence_pressure);
+        self.lists.build(k, p, grid, &self.setup);
+    }
+
+    /// The non-pressure accelerations at the current state into `p.acc` (step 1 of the
+    /// module documentation), from which [`Solver::cfl`] sizes the step.
+    pub fn prepare(&self, p: &mut Particles<D>) {
+        viscosity::non_pressure(&self.lists, p, &self.setup);
+    }
+
+    /// Advances one step of size `dt` after [`Solver::prepare`] (see the module
+    /// documentation).
+    pub fn step<K: Kernel<D>>(
+        &mut self,
+        k: K,
+        p: &mut Particles<D>,
+        grid: &mut CellGrid<D>,
+        dt: f64,
+    ) {
+        let mut stats = Stats::default();
+        for i in 0..p.len() {
+            if p.kind[i].is_fluid() {
+                let a = p.acc[i];
+                p.vel[i] += a * dt;
+            }
+        }
+        if let Some(ImplicitViscosity::Weiler2018 {
+            tolerance,
+            max_iterations,
+        }) = self.params.viscosity
+        {
+            let (iterations, residual) =
+                self.cg
+                    .solve(&self.lists, p, &self.setup, dt, tolerance, max_iterations);
+            stats.viscosity_iterations = Some(iterations);
+            if residual > tolerance {
+                self.fail("viscosity", iterations, residual, tolerance);
+            }
+        }
+        let params = self.params;
+        let (iterations, error) = self.solve(p, dt, pressure::Mode::Density);
+        stats.density_iterations = iterations;
+        stats.density_error = error;
+        self.count_miss(0, error > params.density_tolerance);
+        if self.misses[0] > params.max_unconverged_steps {
+            self.fail("density", iterations, error, params.density_tolerance);
+        }
+        let domain = self.setup.domain;
+        for i in 0..p.len() {
+            if p.kind[i].is_fluid() {
+                p.pos[i] = domain.wrap(p.pos[i] + p.vel[i] * dt);
+            }
+        }
+        self.build(&k, p, grid);
+        let (iterations, error) = self.solve(p, dt, pressure::Mode::Divergence);
+        stats.divergence_iterations = iterations;
+        stats.divergence_error = error;
+        self.count_miss(1, error > params.divergence_tolerance);
+        if self.misses[1] > params.max_unconverged_steps {
+            self.fail("divergence", iterations, error, params.divergence_tolerance);
+        }
+        self.stats = stats;
+    }
+
+    /// Counts the consecutive steps in which solve `which` (0 density, 1 divergence) ended at
+    /// its iteration cap above its tolerance.
+    fn count_miss(&mut self, which: usize, missed: bool) {
+        self.misses[which] = if missed { self.misses[which] + 1 } else { 0 };
+    }
+
+    fn fail(&mut self, solve: &'static str, iterations: u32, error: f64, tolerance: f64) {
+        self.failed.get_or_insert(NotConverged {
+            solve,
+            iterations,
+            error,
+            tolerance,
+        });
+    }
+
+    /// One pressure solve: the warm start, then Jacobi iterations until the mean error is
+    /// at most the tolerance; returns the iterations and the error left. The density solve's
+    /// pressure is the fluid's (`p.p`), the divergence-free solve's its own; each starts
+    /// from its pressures of the previous step (with `warm_start`) or from zero.
+    fn solve(&mut self, p: &mut Particles<D>, dt: f64, mode: pressure::Mode) -> (u32, f64) {
+        let (tolerance, min_iterations, max_iterations) = match mode {
+            pressure::Mode::Density => (
+                self.params.density_tolerance,
+                MIN_DENSITY_ITERATIONS,
+                self.params.max_density_iterations,
+            ),
+            pressure::Mode::Divergence => (
+                self.params.divergence_tolerance,
+                MIN_DIVERGENCE_ITERATIONS,
+                self.params.max_divergence_iterations,
+            ),
+        };
+        let warm = if self.params.warm_start { 1.0 } else { 0.0 };
+        let Particles {
+            vel,
+            kind,
+            p: fluid_pressure,
+            ..
+        } = p;
+        let mut solve = pressure::Solve {
+            lists: &self.lists,
+            dp: &mut self.dp,
+            wall_dp: &mut self.wall_dp,
+            err: &mut self.err,
+            dt,
+            mode,
+            fluid: self.fluid,
+        };
+        let pres: &mut [f64] = match mode {
+            pressure::Mode::Density => fluid_pressure,
+            pressure::Mode::Divergence => &mut self.divergence_pressure,
+        };
+        // The warm start: the previous pressures, applied as the first change from zero.
+        for (d, x) in solve.dp.iter_mut().zip(pres.iter_mut()) {
+            *d = warm * *x;
+            *x = 0.0;
+        }
+        solve.extrapolate(pres, kind);
+        solve.apply(pres, vel, kind);
+        let mut error = solve.residual(pres, vel, kind);
+        let mut iterations = 0;
+        while (error > tolerance || iterations < min_iterations) && iterations < max_iterations {
+            solve.extrapolate(pres, kind);
+            solve.apply(pres, vel, kind);
+            error = solve.residual(pres, vel, kind);
+            iterations += 1;
+        }
+        (iterations, error)
+    }
+
+    /// The CFL step, `min(C h / |v|_max, C_f sqrt(h / |a|_max), C_ν h² / ν, max_dt)` from
+    /// the velocities and the accelerations of [`Solver::prepare`] (the viscous limit only
+    /// with an explicit viscosity); a fluid at rest without forces takes `C h / c0`.
+    pub fn cfl(&self, p: &Particles<D>, cfl: &Cfl) -> f64 {
+        let (mut v2, mut a2) = (0.0f64, 0.0f64);
+        for i in 0..p.len() {
+            if p.kind[i].is_fluid() {
+                v2 = v2.max(p.vel[i].norm2());
+                a2 = a2.max(p.acc[i].norm2());
+            }
+        }
+        let h = self.setup.h;
+        let mut dt = cfl.max_dt.unwrap_or(f64::INFINITY);
+        if v2 > 0.0 {
+            dt = dt.min(cfl.courant * h / v2.sqrt());
+        }
+        if a2 > 0.0 {
+            dt = dt.min(cfl.force * (h / a2.sqrt()).sqrt());
+        }
+        if self.setup.explicit_viscosity {
+            let nu = self.setup.viscosity.iter().cloned().fold(0.0, f64::max);
+            if nu > 0.0 {
+                dt = dt.min(cfl.viscous * h * h / nu);
+            }
+        }
+        if dt.is_finite() {
+            dt
+        } else {
+            cfl.courant * h / self.setup.c0
+        }
+    }
+}

@@ -1,0 +1,161 @@
+//! The two pressure solves of DFSPH as Jacobi iterations on the cached lists: the error of
+//! every fluid particle from the current velocities and the pressure change it asks for,
+//! and the velocity change of all the pressure changes (see the module documentation of [`crate::sim::dfsph`]).
+
+use super::lists::Lists;
+use super::MIN_CHUNK;
+use crate::sim::particles::Kind;
+use crate::sim::vector::Vector;
+use rayon::prelude::*;
+
+/// Which constraint a solve holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Mode {
+    /// The density does not change (`Dρ/Dt = 0`): the divergence-free solve, at the end of
+    /// the step.
+    Divergence,
+    /// The density predicted at the end of the step is the rest density: the constant-density
+    /// solve, whose pressure is the fluid's.
+    Density,
+}
+
+/// One solve's view of the lists and its work buffers.
+pub(super) struct Solve<'a, const D: usize> {
+    pub lists: &'a Lists<D>,
+    /// Pressure change of each particle (Pa).
+    pub dp: &'a mut [f64],
+    /// The extrapolated wall changes, before they are moved into `dp`.
+    pub wall_dp: &'a mut [f64],
+    /// Error left at each particle (`max(e_i, 0)`).
+    pub err: &'a mut [f64],
+    pub dt: f64,
+    pub mode: Mode,
+    /// Number of fluid particles.
+    pub fluid: usize,
+}
+
+impl<const D: usize> Solve<'_, D> {
+    /// In the density solve, the wall pressures that follow from the fluid's `pres + dp`
+    /// (Adami et al. 2012), `p_b = max(0, Σ_f w_bf p_f + h_b)` with the Shepard weights
+    /// `w_bf` and the hydrostatic term `h_b`, as changes in `dp`; nothing in the
+    /// divergence-free solve, whose walls mirror the fluid.
+    pub fn extrapolate(&mut self, pres: &[f64], kind: &[Kind]) {
+        if self.mode == Mode::Divergence {
+            return;
+        }
+        let lists = self.lists;
+        let dp: &[f64] = self.dp;
+        self.wall_dp
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(b, out)| {
+                *out = 0.0;
+                if kind[b].is_fluid() {
+                    return;
+                }
+                let mut p = lists.hydrostatic[b];
+                for s in lists.range(b) {
+                    let f = lists.nbr[s] as usize;
+                    p += lists.shepard[s] * (pres[f] + dp[f]);
+                }
+                *out = p.max(0.0) - pres[b];
+            });
+        let wall_dp: &[f64] = self.wall_dp;
+        self.dp
+            .par_iter_mut()
+            .zip(wall_dp.par_iter())
+            .zip(kind.par_iter())
+            .with_min_len(MIN_CHUNK)
+            .for_each(|((d, w), k)| {
+                if !k.is_fluid() {
+                    *d = *w;
+                }
+            });
+    }
+
+    /// Adds the pressure force of the changes `dp` over `dt` to the fluid velocities
+    /// (`m_i = ρ0_i V_i`) in the symmetric form
+    /// `Δv_i = -dt (κ V_i/m_i) [Σ_f V_f (Δp_i + Δp_f) ∇W_if + Σ_b V_b (Δp_i + Δp_b) ∇W_ib]`,
+    /// the walls extrapolated in the density solve and mirrored (`p_b = p_i`) in the
+    /// divergence-free solve; then the changes to the pressures `pres`.
+    pub fn apply(&mut self, pres: &mut [f64], vel: &mut [Vector<D>], kind: &[Kind]) {
+        let lists = self.lists;
+        let dp: &[f64] = self.dp;
+        let (vol, scale) = (&lists.vol[..], self.dt * lists.kappa);
+        let mirrored = self.mode == Mode::Divergence;
+        vel.par_iter_mut()
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(i, v)| {
+                if !kind[i].is_fluid() {
+                    return;
+                }
+                let own = dp[i];
+                let mut sum = Vector::<D>::ZERO;
+                for s in lists.range(i) {
+                    let j = lists.nbr[s] as usize;
+                    sum += lists.grad[s] * (vol[j] * (dp[j] + own));
+                }
+                for s in lists.wall_range(i) {
+                    let b = lists.nbr[s] as usize;
+                    let wall = if mirrored { own } else { dp[b] };
+                    sum += lists.grad[s] * (vol[b] * (wall + own));
+                }
+                *v -= sum * (scale * vol[i] / lists.inertia[i]);
+            });
+        pres.par_iter_mut()
+            .zip(dp.par_iter())
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(p, d)| *p += d);
+    }
+
+    /// The error of every fluid particle with a constraint at the current velocities, and
+    /// the pressure change that cancels it, relaxed, `Δp_i = max(0, p_i + ω α_i e_i/dt²) -
+    /// p_i`; returns the mean error over the fluid.
+    pub fn residual(&mut self, pres: &[f64], vel: &[Vector<D>], kind: &[Kind]) -> f64 {
+        let lists = self.lists;
+        let (vol, dt, mode) = (&lists.vol[..], self.dt, self.mode);
+        let scale = lists.omega / (dt * dt);
+        self.dp
+            .par_iter_mut()
+            .zip(self.err.par_iter_mut())
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(i, (dp, err))| {
+                *dp = 0.0;
+                *err = 0.0;
+                let site = &lists.sites[i];
+                if !kind[i].is_fluid() || mode == Mode::Divergence && !site.active {
+                    return;
+                }
+                let vi = vel[i];
+                let mut rate = 0.0;
+                for s in lists.range(i) {
+                    let j = lists.nbr[s] as usize;
+                    rate += vol[j] * (vi - vel[j]).dot(lists.grad[s]);
+                }
+                for s in lists.wall_range(i) {
+                    rate += vol[lists.nbr[s] as usize] * vi.dot(lists.grad[s]);
+                }
+                let e = match mode {
+                    Mode::Density => site.c + dt * rate,
+                    Mode::Divergence => dt * rate,
+                };
+                // A compression is an error; so is an expansion while the particle has a
+                // pressure to give up (the part of it that its pressure can undo): the error of
+                // the complementarity `p >= 0, e >= 0, p e = 0`.
+                let step = site.alpha * scale;
+                *err = if e >= 0.0 {
+                    e
+                } else if step > 0.0 {
+                    (-e).min(pres[i] / step)
+                } else {
+                    0.0
+                };
+                *dp = (pres[i] + step * e).max(0.0) - pres[i];
+            });
+        let total: f64 = self.err.iter().sum();
+        total / self.fluid.max(1) as f64
+    }
+}
