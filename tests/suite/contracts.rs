@@ -344,7 +344,7 @@ fn the_analysis_reads_and_draws_every_column_the_writer_writes() {
     let dump = String::from_utf8_lossy(&out.stdout).into_owned();
     let lines: Vec<Vec<&str>> = dump.lines().map(|l| l.split('\t').collect()).collect();
     let runs: Vec<&Vec<&str>> = lines.iter().filter(|l| l[0] == "run").collect();
-    assert_eq!(runs.len(), 4, "{dump}");
+    assert_eq!(runs.len(), 5, "{dump}");
     let mut with_values: Vec<String> = Vec::new();
     for run in runs {
         let id = run[1];
