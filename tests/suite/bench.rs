@@ -43,6 +43,7 @@ fn quick_bench_writes_every_case_with_the_machine_named() {
     assert_eq!(count("search", "cell_grid"), 1);
     assert_eq!(count("recording", "wcsph"), 4);
     assert_eq!(count("standard", "wcsph"), 1);
+    assert_eq!(count("standard", "dfsph"), 1);
     assert_eq!(count("stokes", "stokes"), 2);
     for r in &rows {
         let scene = if get(r, "case") == "stokes" {
@@ -148,7 +149,9 @@ fn bench_case_runs_only_the_named_cases_and_refuses_unknown_ones() {
     );
     let (_, header, rows) = read_bench(&out);
     let cases: Vec<&String> = rows.iter().map(|r| &r[col(&header, "case")]).collect();
-    assert_eq!(cases, ["search", "search", "standard"], "{log}");
+    assert_eq!(cases, ["search", "search", "standard", "standard"], "{log}");
+    let methods: Vec<&String> = rows.iter().map(|r| &r[col(&header, "method")]).collect();
+    assert_eq!(&methods[2..], ["wcsph", "dfsph"], "{log}");
     let refused = expect_exit(&dir, &["bench", "--case", "scalling"], 2);
     assert!(
         refused.contains("scalling") && refused.contains("stokes"),

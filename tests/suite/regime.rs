@@ -204,6 +204,9 @@ fn the_shipped_definitions_flagged() {
     let expected = [
         "dam_break less:report:method.eos.linear.k",
         "diapir less:report:method.eos.linear.k",
+        // 3-D is coarse by design (cost): the buoyant layer under one support; and at density
+        // ratio 1.04 the Stokes speed gives Re = 1.6, where inertia starts to matter.
+        "diapir_3d less:*:scene.spacing less:*:method.integrator",
         "downbuilding less:*:scene.spacing",
         "free_fluid less:report:method.eos.linear.k",
         "free_fluid_tait less:report:method.eos.tait.k",
@@ -214,6 +217,7 @@ fn the_shipped_definitions_flagged() {
         "validation/dam_break less:report:method.eos.linear.k",
         "validation/hydrostatic less:report:method.eos.linear.k",
         "validation/rayleigh_taylor less:report:method.eos.linear.k less:wcsph:physics.sound_speed",
+        "validation/van_keken_3d less:1a:scene.spacing",
     ];
     assert_eq!(flagged, expected, "{flagged:#?}");
 }
