@@ -288,7 +288,6 @@ impl<const D: usize> CellGrid<D> {
 pub struct NeighbourList<const D: usize> {
     radius2: f64,
     rebuild2: f64,
-    skin: f64,
     /// `start[i]..start[i + 1]` are particle `i`'s entries.
     start: Vec<u32>,
     entries: Vec<u32>,
@@ -300,7 +299,7 @@ pub struct NeighbourList<const D: usize> {
     any_periodic: bool,
     period: Vector<D>,
     /// Lists built so far.
-    pub builds: u64,
+    builds: u64,
 }
 
 /// Bits of an entry that hold the image code (3^3 = 27 images fit in 5 bits).
@@ -314,7 +313,6 @@ impl<const D: usize> NeighbourList<D> {
         NeighbourList {
             radius2: radius * radius,
             rebuild2: 0.25 * skin * skin,
-            skin,
             start: Vec::new(),
             entries: Vec::new(),
             counts: Vec::new(),
@@ -327,11 +325,6 @@ impl<const D: usize> NeighbourList<D> {
             period: grid.period,
             builds: 0,
         }
-    }
-
-    /// The skin (m).
-    pub fn skin(&self) -> f64 {
-        self.skin
     }
 
     /// True when some particle has moved more than half the skin since the last build (or
@@ -429,16 +422,6 @@ impl<const D: usize> NeighbourList<D> {
                 f(j, rij, r2);
             }
         }
-    }
-
-    /// Entries in all (pairs within the radius plus the skin at the last build, both ways).
-    pub fn len(&self) -> usize {
-        self.entries.len()
-    }
-
-    /// True before the first build.
-    pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
     }
 }
 
