@@ -11,6 +11,7 @@ pub mod integrate;
 pub mod kernel;
 pub mod method;
 pub mod neighbours;
+pub(crate) mod parallel;
 pub mod particles;
 pub mod sedimentation;
 pub mod stability;

@@ -2,10 +2,12 @@
 //! returns a [`Failure`] naming the reason and the step: data for the caller, never a panic.
 
 use super::domain::{Domain, Walls};
+use super::parallel;
 use super::particles::Particles;
 use super::vector::Vector;
 use serde::{Deserialize, Serialize};
 use std::fmt;
+use std::ops::Range;
 
 /// Thresholds of the stability monitor (`[run.stability]`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -252,45 +254,27 @@ impl<const D: usize> Monitor<D> {
             .count()
     }
 
-    /// Checks the state after `step`.
+    /// Checks the state after `step`: the first particle (in storage order) with a
+    /// non-finite position, velocity or density; then, over the fluid particles, those that
+    /// left the domain or crossed a wall, the largest speed and the mean density error, in a
+    /// parallel reduction whose result does not depend on the thread count
+    /// ([`crate::sim::parallel`]).
     pub fn check(&self, p: &Particles<D>, step: u64, time: f64) -> Result<(), Failure> {
         if !step.is_multiple_of(self.limits.every) {
             return Ok(());
         }
         let fail = |reason| Err(Failure { reason, step, time });
-        let (mut crossed, mut left, mut n_fluid) = (0usize, 0usize, 0usize);
-        let (mut vmax2, mut err_sum) = (0.0f64, 0.0f64);
-        for i in 0..p.len() {
-            if !p.pos[i].is_finite() {
-                return fail(Reason::NonFinite {
-                    field: "position",
-                    particle: p.id[i],
-                });
-            }
-            if !p.vel[i].is_finite() {
-                return fail(Reason::NonFinite {
-                    field: "velocity",
-                    particle: p.id[i],
-                });
-            }
-            if !p.rho[i].is_finite() {
-                return fail(Reason::NonFinite {
-                    field: "density",
-                    particle: p.id[i],
-                });
-            }
-            if !p.kind[i].is_fluid() {
-                continue;
-            }
-            n_fluid += 1;
-            if !self.domain.contains(p.pos[i]) {
-                left += 1;
-            } else if !self.walls.contains(p.pos[i]) {
-                crossed += 1;
-            }
-            vmax2 = vmax2.max(p.vel[i].norm2());
-            err_sum += (p.rho[i] / self.rest_density[p.kind[i].index()] - 1.0).abs();
-        }
+        let tally = parallel::reduce(0..p.len(), &|r| self.tally(p, r), &Tally::combine);
+        let Tally {
+            crossed,
+            left,
+            n_fluid,
+            vmax2,
+            err_sum,
+        } = match tally {
+            Ok(t) => t,
+            Err(reason) => return fail(reason),
+        };
         let allowed = (self.limits.max_leak_fraction * n_fluid as f64).floor() as usize;
         if left > allowed {
             return fail(Reason::LeftDomain { count: left });
@@ -320,5 +304,68 @@ impl<const D: usize> Monitor<D> {
             });
         }
         Ok(())
+    }
+
+    /// The [`Tally`] of the particles in `range`, or the first non-finite field among them.
+    fn tally(&self, p: &Particles<D>, range: Range<usize>) -> Result<Tally, Reason> {
+        let mut t = Tally::default();
+        for i in range {
+            let non_finite = |field| {
+                Err(Reason::NonFinite {
+                    field,
+                    particle: p.id[i],
+                })
+            };
+            if !p.pos[i].is_finite() {
+                return non_finite("position");
+            }
+            if !p.vel[i].is_finite() {
+                return non_finite("velocity");
+            }
+            if !p.rho[i].is_finite() {
+                return non_finite("density");
+            }
+            if !p.kind[i].is_fluid() {
+                continue;
+            }
+            t.n_fluid += 1;
+            if !self.domain.contains(p.pos[i]) {
+                t.left += 1;
+            } else if !self.walls.contains(p.pos[i]) {
+                t.crossed += 1;
+            }
+            t.vmax2 = t.vmax2.max(p.vel[i].norm2());
+            t.err_sum += (p.rho[i] / self.rest_density[p.kind[i].index()] - 1.0).abs();
+        }
+        Ok(t)
+    }
+}
+
+/// What the monitor counts over a range of particles.
+#[derive(Clone, Copy, Debug, Default)]
+struct Tally {
+    /// Fluid particles outside the container but inside the domain.
+    crossed: usize,
+    /// Fluid particles outside the domain.
+    left: usize,
+    /// Fluid particles.
+    n_fluid: usize,
+    /// The largest squared fluid speed.
+    vmax2: f64,
+    /// The sum of `|ρ/ρ0 - 1|` over the fluid.
+    err_sum: f64,
+}
+
+impl Tally {
+    /// The tally of two consecutive ranges; the first non-finite field of the left one wins.
+    fn combine(a: Result<Tally, Reason>, b: Result<Tally, Reason>) -> Result<Tally, Reason> {
+        let (a, b) = (a?, b?);
+        Ok(Tally {
+            crossed: a.crossed + b.crossed,
+            left: a.left + b.left,
+            n_fluid: a.n_fluid + b.n_fluid,
+            vmax2: a.vmax2.max(b.vmax2),
+            err_sum: a.err_sum + b.err_sum,
+        })
     }
 }

@@ -2,6 +2,8 @@
 
 use super::Scheme;
 use crate::sim::step::Simulation;
+use crate::sim::MIN_CHUNK;
+use rayon::prelude::*;
 
 /// Forward Euler exactly as the report (eqs. 1.15-1.16): `v' = v + a dt`, `x' = x + v dt`
 /// with the old velocity; a continuity density `ρ' = ρ + ρ̇ dt`. It amplifies every
@@ -16,23 +18,31 @@ impl Scheme for ForwardEuler {
 }
 
 /// One Euler step after an evaluation at the current state: positions move with the old
-/// velocity (forward) or the new one (`semi_implicit`, symplectic Euler).
+/// velocity (forward) or the new one (`semi_implicit`, symplectic Euler); in parallel over
+/// the particles.
 pub(super) fn euler<const D: usize>(sim: &mut Simulation<D>, semi_implicit: bool) {
     sim.evaluate();
     let dt = sim.time_step();
     let continuity = sim.continuity();
     let domain = sim.domain;
     let p = &mut sim.particles;
-    for i in 0..p.len() {
-        if continuity {
-            p.rho[i] += p.drho[i] * dt;
-        }
-        if p.kind[i].is_fluid() {
-            let old = p.vel[i];
-            p.vel[i] += p.acc[i] * dt;
-            let v = if semi_implicit { p.vel[i] } else { old };
-            p.pos[i] = domain.wrap(p.pos[i] + v * dt);
-        }
-    }
+    let (kind, acc, drho) = (&p.kind[..], &p.acc[..], &p.drho[..]);
+    p.pos
+        .par_iter_mut()
+        .zip(p.vel.par_iter_mut())
+        .zip(p.rho.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_CHUNK)
+        .for_each(|(i, ((x, v), rho))| {
+            if continuity {
+                *rho += drho[i] * dt;
+            }
+            if kind[i].is_fluid() {
+                let old = *v;
+                *v += acc[i] * dt;
+                let moved = if semi_implicit { *v } else { old };
+                *x = domain.wrap(*x + moved * dt);
+            }
+        });
     sim.finish(dt);
 }

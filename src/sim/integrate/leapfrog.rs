@@ -2,6 +2,8 @@
 
 use super::Scheme;
 use crate::sim::step::Simulation;
+use crate::sim::MIN_CHUNK;
+use rayon::prelude::*;
 
 /// Kick-drift-kick leapfrog (velocity Verlet): `v½ = v + a dt/2`, `x' = x + v½ dt`,
 /// `v' = v½ + a(x') dt/2`; density rates are kicked like velocities. One force evaluation per
@@ -17,11 +19,16 @@ impl Scheme for Leapfrog {
         kick(sim, 0.5 * dt);
         let domain = sim.domain;
         let p = &mut sim.particles;
-        for i in 0..p.len() {
-            if p.kind[i].is_fluid() {
-                p.pos[i] = domain.wrap(p.pos[i] + p.vel[i] * dt);
-            }
-        }
+        let (kind, vel) = (&p.kind[..], &p.vel[..]);
+        p.pos
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(i, x)| {
+                if kind[i].is_fluid() {
+                    *x = domain.wrap(*x + vel[i] * dt);
+                }
+            });
         sim.evaluate();
         kick(sim, 0.5 * dt);
         sim.finish(dt);
@@ -32,12 +39,18 @@ impl Scheme for Leapfrog {
 fn kick<const D: usize>(sim: &mut Simulation<D>, half: f64) {
     let continuity = sim.continuity();
     let p = &mut sim.particles;
-    for i in 0..p.len() {
-        if continuity {
-            p.rho[i] += p.drho[i] * half;
-        }
-        if p.kind[i].is_fluid() {
-            p.vel[i] += p.acc[i] * half;
-        }
-    }
+    let (kind, acc, drho) = (&p.kind[..], &p.acc[..], &p.drho[..]);
+    p.vel
+        .par_iter_mut()
+        .zip(p.rho.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_CHUNK)
+        .for_each(|(i, (v, rho))| {
+            if continuity {
+                *rho += drho[i] * half;
+            }
+            if kind[i].is_fluid() {
+                *v += acc[i] * half;
+            }
+        });
 }

@@ -1,7 +1,9 @@
 //! The time-step policy (`method.time_step`): a fixed step, or the CFL limits of the scheme.
 
+use crate::sim::parallel;
 use crate::sim::step::Simulation;
 use serde::{Deserialize, Serialize};
+use std::ops::Range;
 
 /// Time-step policy.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -91,13 +93,17 @@ pub struct Cfl {
 /// limit only with a physical viscosity.
 pub fn explicit<const D: usize>(sim: &Simulation<D>, cfl: &Cfl) -> f64 {
     let p = &sim.particles;
-    let (mut v2, mut a2) = (0.0f64, 0.0f64);
-    for i in 0..p.len() {
-        if p.kind[i].is_fluid() {
-            v2 = v2.max(p.vel[i].norm2());
-            a2 = a2.max(p.acc[i].norm2());
-        }
-    }
+    // The largest squared speed and acceleration (a maximum: any order gives the same).
+    let (v2, a2) = parallel::reduce(
+        0..p.len(),
+        &|r: Range<usize>| {
+            r.filter(|&i| p.kind[i].is_fluid())
+                .fold((0.0f64, 0.0f64), |(v2, a2), i| {
+                    (v2.max(p.vel[i].norm2()), a2.max(p.acc[i].norm2()))
+                })
+        },
+        &|a, b| (a.0.max(b.0), a.1.max(b.1)),
+    );
     let h = sim.params.h;
     let c = sim.params.eos.sound_speed().max(sim.params.c0);
     let mut dt = cfl.courant * h / (c + v2.sqrt());

@@ -43,12 +43,17 @@ impl<const D: usize> WallMethod<D> for Adami2012 {
                 });
                 *out = pressure(spw, srw, sw, gravity);
             });
-        for i in 0..sph.kind.len() {
-            if !sph.kind[i].is_fluid() {
-                w.p[i] = w.scratch[i];
-                w.rho[i] = w.eos.density(w.scratch[i], w.rest_density);
-            }
-        }
+        let (eos, rest_density, scratch) = (w.eos, w.rest_density, &w.scratch[..]);
+        w.p.par_iter_mut()
+            .zip(w.rho.par_iter_mut())
+            .enumerate()
+            .with_min_len(crate::sim::MIN_CHUNK)
+            .for_each(|(i, (p_i, rho_i))| {
+                if !sph.kind[i].is_fluid() {
+                    *p_i = scratch[i];
+                    *rho_i = eos.density(scratch[i], rest_density);
+                }
+            });
     }
 }
 
