@@ -349,6 +349,7 @@ where
                         rij,
                         r2,
                         r,
+                        inv_r: 1.0 / r,
                         grad: rij * dw_r,
                         r_dot_grad: r2 * dw_r,
                         inv_r2_eta2: 1.0 / (r2 + eta2),

@@ -26,6 +26,12 @@ pub trait Kernel<const D: usize>: Copy + Send + Sync {
     fn dw_over_r(&self, r: f64) -> f64 {
         self.dw(r) / r
     }
+    /// The kernel value from the squared distance, `W(sqrt(r2))`; kernels of `r^2` alone
+    /// (poly6) give it without the square root.
+    #[inline(always)]
+    fn w_of_r2(&self, r2: f64) -> f64 {
+        self.w(r2.sqrt())
+    }
 }
 
 /// Surface measure of the unit sphere times the integral `∫_0^1 f(q) q^(D-1) dq` turns a
@@ -100,6 +106,15 @@ impl<const D: usize> Kernel<D> for Poly6 {
         let d = self.h2 - r * r;
         if d > 0.0 {
             -6.0 * self.a * d * d
+        } else {
+            0.0
+        }
+    }
+    #[inline(always)]
+    fn w_of_r2(&self, r2: f64) -> f64 {
+        let d = self.h2 - r2;
+        if d > 0.0 {
+            self.a * d * d * d
         } else {
             0.0
         }

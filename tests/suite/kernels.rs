@@ -1,7 +1,8 @@
 //! Kernel properties, for every kernel of [`KernelKind::ALL`] in 2-D and in 3-D:
 //! normalisation and vanishing gradient sum on a lattice much finer than the support (with a
 //! random lattice origin, so no symmetry of the lattice hides an error), positivity inside the
-//! support, compact support of `W` and `dW/dr`, and `dW/dr` against a central difference of `W`.
+//! support, compact support of `W` and `dW/dr`, `dW/dr` against a central difference of `W`,
+//! and `W` from `r^2` against `W(r)`.
 
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -124,6 +125,12 @@ fn check_pointwise<const D: usize, K: Kernel<D>>(kind: KernelKind, k: K) {
         assert!(
             w > 0.0,
             "{kind:?} in {D}-D: W({r}) = {w} inside the support {s}"
+        );
+        // The value from r^2 (poly6 without the square root) is W(r) to rounding.
+        let w2 = k.w_of_r2(r * r);
+        assert!(
+            (w2 - w).abs() <= 1e-12 * k.w(0.0),
+            "{kind:?} in {D}-D: W from r^2 = {w2}, W({r}) = {w}"
         );
         assert!(
             k.dw(r) <= 0.0,

@@ -93,6 +93,8 @@ pub struct Pair<const D: usize> {
     pub r2: f64,
     /// `|r_ij|`.
     pub r: f64,
+    /// `1 / |r_ij|` (computed only where a method's pair term uses it).
+    pub inv_r: f64,
     /// `∇_i W_ij`.
     pub grad: Vector<D>,
     /// `r_ij · ∇_i W_ij`.

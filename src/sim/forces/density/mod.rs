@@ -46,7 +46,7 @@ pub fn summation_pass<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
             if sph.kind[i].is_fluid() {
                 sph.list.for_each_neighbour(sph.pos, i, |j, _, r2| {
                     if sph.counts(j) {
-                        let w = k.w(r2.sqrt());
+                        let w = k.w_of_r2(r2);
                         if !M::RATE {
                             s += M::term(sph.mass[j], w);
                         }

@@ -30,7 +30,7 @@ pub struct Ready {
 
 impl<const D: usize> PressureForce<D> for Clavet2005 {
     type Ready = Ready;
-    /// `m_i`.
+    /// `1 / m_i`.
     type Own = f64;
 
     fn resolve(&self, r: &Resolve) -> Ready {
@@ -47,14 +47,14 @@ impl<const D: usize> PressureForce<D> for Clavet2005 {
 
     #[inline(always)]
     fn own(_: &Ready, i: usize, f: &Fields<D>) -> f64 {
-        f.mass[i]
+        1.0 / f.mass[i]
     }
 
     #[inline(always)]
-    fn accel(ready: &Ready, m_i: &f64, f: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
+    fn accel(ready: &Ready, inv_m_i: &f64, f: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
         let j = pair.j;
-        let r = pair.r;
-        let lin = Kernel::<D>::w(&ready.lin, r);
-        pair.rij * ((f.p[j] * lin + f.near[j] * lin * lin) / (m_i * r))
+        let lin = Kernel::<D>::w(&ready.lin, pair.r);
+        // `r̂_ji / m_i = r_ij (1/m_i) (1/r)`: products of reciprocals, no division per pair.
+        pair.rij * ((f.p[j] * lin + f.near[j] * lin * lin) * (inv_m_i * pair.inv_r))
     }
 }

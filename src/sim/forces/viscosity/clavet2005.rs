@@ -33,7 +33,7 @@ pub struct Ready {
 
 impl<const D: usize> ViscousForce<D> for Clavet2005 {
     type Ready = Ready;
-    /// `m_i`.
+    /// `1 / m_i`.
     type Own = f64;
 
     fn resolve(&self, r: &Resolve) -> Ready {
@@ -46,15 +46,15 @@ impl<const D: usize> ViscousForce<D> for Clavet2005 {
 
     #[inline(always)]
     fn own(_: &Ready, i: usize, f: &Fields<D>) -> f64 {
-        f.mass[i]
+        1.0 / f.mass[i]
     }
 
     #[inline(always)]
-    fn accel(ready: &Ready, m_i: &f64, _: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
-        let r = pair.r;
-        // Receding pairs (`u <= 0`) give a zero term through `max` rather than a branch.
-        let u = (-pair.vij.dot(pair.rij) / r).max(0.0);
-        let lin = Kernel::<D>::w(&ready.lin, r);
-        pair.rij * ((ready.sigma * u + ready.beta * u * u) * lin / (m_i * r))
+    fn accel(ready: &Ready, inv_m_i: &f64, _: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
+        // Receding pairs (`u <= 0`) give a zero term through `max` rather than a branch; the
+        // pair's `1/r` and `1/m_i` replace the divisions.
+        let u = (-pair.vij.dot(pair.rij) * pair.inv_r).max(0.0);
+        let lin = Kernel::<D>::w(&ready.lin, pair.r);
+        pair.rij * ((ready.sigma * u + ready.beta * u * u) * lin * (inv_m_i * pair.inv_r))
     }
 }
