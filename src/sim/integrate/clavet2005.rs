@@ -93,24 +93,35 @@ impl Scheme for Clavet2005 {
             particles, work, ..
         } = sim;
         // Gravity, then viscosity impulses at the current positions.
-        for i in 0..particles.len() {
-            if particles.kind[i].is_fluid() {
-                let v = particles.vel[i] + g * dt;
-                particles.vel[i] = v;
-            }
-        }
+        let kind = &particles.kind[..];
+        particles
+            .vel
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(i, v)| {
+                if kind[i].is_fluid() {
+                    *v = *v + g * dt;
+                }
+            });
         work.grid.sort(particles);
         if let Some((sigma, beta)) = viscosity {
             impulses(particles, work, dt, inv_r, sigma, beta);
         }
         // Predict positions.
-        let p = &mut *particles;
-        for i in 0..p.len() {
-            p.pos_start[i] = p.pos[i];
-            if p.kind[i].is_fluid() {
-                p.pos[i] = domain.wrap(p.pos[i] + p.vel[i] * dt);
-            }
-        }
+        let (kind, vel) = (&particles.kind[..], &particles.vel[..]);
+        particles
+            .pos
+            .par_iter_mut()
+            .zip(particles.pos_start.par_iter_mut())
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(i, (x, x0))| {
+                *x0 = *x;
+                if kind[i].is_fluid() {
+                    *x = domain.wrap(*x + vel[i] * dt);
+                }
+            });
         // Double-density relaxation.
         work.grid.sort(particles);
         let grid = &work.grid;
@@ -173,14 +184,21 @@ impl Scheme for Clavet2005 {
                 });
                 *count = n;
             });
-        for i in 0..pos.len() {
-            if kind[i].is_fluid() {
-                pos[i] = domain.wrap(pos[i] + acc[i]);
-                vel[i] = domain.delta(pos[i], pos_start[i]) / dt;
-                rho[i] = (p[i] / k + rho0) / rho0 * rest[kind[i].index()];
-                acc[i] = acc[i] / (dt * dt);
-            }
-        }
+        let (kind, p, pos_start) = (&kind[..], &p[..], &pos_start[..]);
+        pos.par_iter_mut()
+            .zip(vel.par_iter_mut())
+            .zip(rho.par_iter_mut())
+            .zip(acc.par_iter_mut())
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(i, (((x, v), rho_i), dx))| {
+                if kind[i].is_fluid() {
+                    *x = domain.wrap(*x + *dx);
+                    *v = domain.delta(*x, pos_start[i]) / dt;
+                    *rho_i = (p[i] / k + rho0) / rho0 * rest[kind[i].index()];
+                    *dx = *dx / (dt * dt);
+                }
+            });
         sim.finish(dt);
     }
 }
@@ -225,8 +243,8 @@ fn impulses<const D: usize>(
                 }
             });
         });
-    for i in 0..vel.len() {
-        let dv = acc[i];
-        vel[i] += dv;
-    }
+    vel.par_iter_mut()
+        .zip(acc.par_iter())
+        .with_min_len(MIN_CHUNK)
+        .for_each(|(v, dv)| *v += *dv);
 }
