@@ -101,7 +101,7 @@ impl Scheme for Clavet2005 {
             .with_min_len(MIN_CHUNK)
             .for_each(|(i, v)| {
                 if kind[i].is_fluid() {
-                    *v = *v + g * dt;
+                    *v += g * dt;
                 }
             });
         work.grid.sort(particles);
