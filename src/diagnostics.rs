@@ -53,6 +53,8 @@ pub struct Diagnostics {
     pub interface_height: Option<f64>,
     /// Highest point of the light fluid's upper boundary (m).
     pub interface_max: Option<f64>,
+    /// Amplitude of the seeded interface mode, from the light fluid's volume (m).
+    pub interface_mode: Option<f64>,
     /// Lowest heavy particle (m).
     pub spike_height: Option<f64>,
     /// Mixing measure (fraction overturned).
@@ -338,6 +340,17 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
         "dfsph: conjugate-gradient iterations of the implicit viscosity (empty without it)",
         |d| Some(f64::from(d.dfsph?.viscosity_iterations?)),
     ),
+    number(
+        "interface_mode",
+        "m",
+        "layered, rayleigh_taylor, van_keken: the amplitude `a` of the seeded mode \
+         `η = a φ`, `φ = cos(k_x x)` (times `cos(k_z z)` in 3-D with `modes_z`), of the light \
+         fluid's upper boundary, from its volume: `a = Σ_light V_i φ(x_i) / ∫ φ² dA`, \
+         `V_i = m_i/ρ0_i`, the integral over the floor (`W/2`; `W B/2` or `W B/4` in 3-D); \
+         the light layer's flat part and motion at other wavelengths do not enter, so the \
+         linear theory's amplitude is compared with no tip noise",
+        |d| d.interface_mode,
+    ),
 ];
 
 /// Measures the state of `sim`.
@@ -397,8 +410,9 @@ pub fn measure<const D: usize>(sim: &Simulation<D>, probe: &Probe) -> Diagnostic
             bin,
             width,
             breadth,
+            mode,
             ..
-        } => interface(sim, y0, bin, [width, breadth], &mut d),
+        } => interface(sim, y0, bin, [width, breadth], mode, &mut d),
         Probe::Surface {
             y0,
             bin,
@@ -406,7 +420,7 @@ pub fn measure<const D: usize>(sim: &Simulation<D>, probe: &Probe) -> Diagnostic
             breadth,
             ..
         } => {
-            interface(sim, y0, bin, [width, breadth], &mut d);
+            interface(sim, y0, bin, [width, breadth], [0.0; 2], &mut d);
             surface(sim, bin, [width, breadth], &mut d);
         }
         Probe::DamBreak { .. } => {
@@ -517,8 +531,14 @@ fn interface<const D: usize>(
     y0: f64,
     bin: f64,
     floor: [f64; 2],
+    [kx, kz]: [f64; 2],
     d: &mut Diagnostics,
 ) {
+    let kz = if D == 3 { kz } else { 0.0 };
+    let phi = |x: Vector<D>| (kx * x[0]).cos() * if kz != 0.0 { (kz * x[2]).cos() } else { 1.0 };
+    let area = extents::<D>(floor).iter().product::<f64>();
+    let norm = area / if kz != 0.0 { 4.0 } else { 2.0 };
+    let mut moment = 0.0;
     let p = &sim.particles;
     let origin = [sim.domain.lo[0].max(0.0), sim.domain.lo[D - 1].max(0.0)];
     let columns = Columns::new(origin, bin, &extents::<D>(floor), |e| {
@@ -535,6 +555,7 @@ fn interface<const D: usize>(
         n += 1;
         let x = p.pos[i];
         if k.index() == 0 {
+            moment += p.mass[i] / sim.params.rest_density[0] * phi(x);
             let b = columns.of(x);
             top[b] = top[b].max(x[1]);
             if x[1] > y0 {
@@ -556,6 +577,9 @@ fn interface<const D: usize>(
         d.spike_height = Some(spike);
     }
     d.overturn = Some(wrong as f64 / n.max(1) as f64);
+    if kx != 0.0 {
+        d.interface_mode = Some(moment / norm);
+    }
 }
 
 fn surface<const D: usize>(sim: &Simulation<D>, bin: f64, floor: [f64; 2], d: &mut Diagnostics) {

@@ -360,6 +360,7 @@ fn simulate<const D: usize>(
     let mut last = Diagnostics::default();
     let mut max_err = 0.0f64;
     let mut growth = Vec::new();
+    let mut mode = Vec::new();
     let mut vrms = Vec::new();
     let mut record = |sim: &crate::sim::step::Simulation<D>, last: &mut Diagnostics| {
         let mut d = diagnostics::measure(sim, &setup.probe);
@@ -367,6 +368,9 @@ fn simulate<const D: usize>(
         max_err = max_err.max(d.mean_density_error);
         if let Some(h) = d.interface_max {
             growth.push((d.time, h));
+        }
+        if let Some(a) = d.interface_mode {
+            mode.push((d.time, a));
         }
         vrms.push((d.time, d.vrms));
         if let Some(s) = &sink {
@@ -459,6 +463,11 @@ fn simulate<const D: usize>(
     s.vrms_growth_rate = sim.stokes.as_ref().and_then(|_| fit_vrms_growth(&vrms));
     s.linear_growth_rate = cfg.scene.kind().reference_growth_rate(&cfg.physics);
     s.cosh_growth_rate = cosh_growth_rate;
+    s.mode_growth_rate = sim
+        .stokes
+        .is_none()
+        .then(|| crate::validation::fit_cosh_growth(&mode))
+        .flatten();
     s.regime = Some(super::regime::assess(cfg));
     Ok(Outcome::new(&spec.id, &s))
 }
@@ -519,7 +528,7 @@ impl Watch {
 /// True when diagnostic `name` is defined for the scene's probe.
 fn applies(name: &str, probe: &Probe) -> bool {
     match name {
-        "interface_height" | "interface_max" => {
+        "interface_height" | "interface_max" | "interface_mode" => {
             matches!(probe, Probe::Interface { .. } | Probe::Surface { .. })
         }
         "front" => matches!(probe, Probe::DamBreak { .. }),

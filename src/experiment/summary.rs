@@ -98,6 +98,8 @@ pub struct Summary {
     pub linear_growth_rate: Option<f64>,
     /// The growth rate of `a0 cosh(σ t)` fitted to the interface's early rise (1/s).
     pub cosh_growth_rate: Option<f64>,
+    /// The growth rate of `a0 cosh(σ t)` fitted to the seeded mode's amplitude (1/s).
+    pub mode_growth_rate: Option<f64>,
     /// The regime check of the run's configuration.
     pub regime: Option<Regime>,
 }
@@ -127,6 +129,7 @@ impl Summary {
             vrms_growth_rate: None,
             linear_growth_rate: None,
             cosh_growth_rate: None,
+            mode_growth_rate: None,
             regime: None,
         }
     }
@@ -301,6 +304,15 @@ pub const COLUMNS: &[Column<Summary>] = &[
          straight line gives 0.83 σ on an exact cosh from `1.25 a0` to `3 a0`); empty when `a` never \
          doubles or with fewer than 3 rows before",
         |s| s.cosh_growth_rate,
+    ),
+    number(
+        "mode_growth_rate",
+        "1/s",
+        "layered, rayleigh_taylor (not with `integrator = \"stokes\"`): σ of \
+         `a = a0 cosh(σ t)` fitted as `cosh_growth_rate` but to `a = interface_mode`, the \
+         amplitude of the seeded mode itself, the quantity the linear theory \
+         (`linear_growth_rate`) describes",
+        |s| s.mode_growth_rate,
     ),
     number(
         "flow_speed",

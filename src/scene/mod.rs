@@ -377,6 +377,13 @@ pub fn across_factor<const D: usize>(
     }
 }
 
+/// The wavenumbers `[k_x, k_z]` of an interface seeded with `cos(k_x x)` times
+/// [`across_factor`]`(modes_z, angle, breadth)`: `k_z = angle modes_z / breadth` (0 when the
+/// mode is the same at every `z`; the diagnostics ignore it in 2-D).
+pub fn seeded_mode(modes_z: u32, k_x: f64, angle: f64, breadth: f64) -> [f64; 2] {
+    [k_x, angle * modes_z as f64 / breadth]
+}
+
 /// Checks that every `(key, value)` is positive: `scene.<key> must be > 0`.
 pub fn positive(values: &[(&str, f64)]) -> Result<(), String> {
     for &(key, v) in values {
@@ -457,6 +464,10 @@ pub enum Probe {
         breadth: f64,
         /// Height of the lid or top wall (m).
         top: f64,
+        /// Wavenumbers `[k_x, k_z]` (1/m) of the seeded interface mode
+        /// `cos(k_x x) cos(k_z z)`, `x` from the left wall and `z` from the front; `k_z = 0`
+        /// where the mode does not vary across the breadth (always in 2-D).
+        mode: [f64; 2],
     },
     /// Down-building: the interface (initially at `y0`) and the sediment surface, in columns
     /// of width `bin` (m) across `width` (m).

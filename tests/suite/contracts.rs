@@ -269,8 +269,8 @@ fn column_documentation_is_generated_from_the_definitions() {
 /// Four quick runs that between them give (nearly) every diagnostics column a value: a dam
 /// break (front, residual column), a hydrostatic tank (pressure and density errors), a
 /// down-building box on the creeping-flow integrator (interface, surface, solver), a
-/// Taylor-Green vortex (the velocity against the analytical field) and a dam break on DFSPH
-/// (its solves).
+/// Taylor-Green vortex (the velocity against the analytical field) and a layered box on
+/// DFSPH (its solves, the seeded mode's amplitude).
 const EVERY_PROBE: &str = r#"
 name = "every_probe"
 [scene]
@@ -302,7 +302,8 @@ physics = { gravity = [0.0, 0.0], viscosity = 0.1 }
 
 [[variant]]
 name = "dfsph"
-method = { integrator = "dfsph", h_factor = 1.0, time_step = { cfl = { courant = 0.4, max_dt = 0.001 } } }
+scene = { kind = "layered", spacing = 0.05, width = 1.0, light_thickness = 0.2, heavy_thickness = 0.2, perturbation = 0.05, lid = true, density_ratio = 1.3 }
+method = { integrator = "dfsph", h_factor = 1.3, time_step = { cfl = { courant = 0.4, max_dt = 0.002 } } }
 "#;
 
 /// What the analysis read: a line `run<TAB>id<TAB>summary keys<TAB>diagnostics columns`

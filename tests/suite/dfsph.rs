@@ -265,3 +265,44 @@ fn a_doubly_periodic_vortex_is_refused_with_the_reason() {
                 [method]\nintegrator = \"dfsph\"\nh_factor = 1.0\n";
     crate::harness::assert_refused(&dir, text, "neither walls nor a free surface", "tg");
 }
+
+#[test]
+fn the_seeded_modes_amplitude_is_the_cosine_moment_of_the_light_fluids_volume() {
+    // `interface_mode` at t = 0 against the same moment counted by hand (a short script over
+    // the lattice sites (c + 1/2) dx below the seeded interface): the box of
+    // diapir_mass_ratio.toml (W = 2, spacing 0.02) with a = 0.05 holds the staircase whose
+    // mode is 0.0456227, with a = 0.02 0.0223186; a 3-D box (1 m square, spacing 0.05,
+    // a = 0.1, modes_z = 1: cos(2π x) cos(2π z)) 0.1005098; a flat interface none.
+    let physics = Physics::default();
+    let mode = |scene: &str, dim: u32| {
+        let scene: Scene = toml::from_str(scene).expect("scene parses");
+        scene.validate().expect("scene is valid");
+        let method: Method = toml::from_str(DFSPH_TWO_FLUIDS).expect("method parses");
+        let limits = Limits::default();
+        let a = if dim == 3 {
+            let s = build::<3>(&scene, &method, &physics, &limits, 1);
+            sphlab::diagnostics::measure(&s.sim, &s.probe).interface_mode
+        } else {
+            let s = build::<2>(&scene, &method, &physics, &limits, 1);
+            sphlab::diagnostics::measure(&s.sim, &s.probe).interface_mode
+        };
+        a.expect("a layered box has a seeded mode")
+    };
+    let box2 = "kind = \"layered\"\nspacing = 0.02\nwidth = 2.0\nlight_thickness = 0.2\n\
+                heavy_thickness = 0.3\nlid = true\ndensity_ratio = 1.3\n";
+    for (a, expected) in [(0.05, 0.0456227), (0.02, 0.0223186), (0.0, 0.0)] {
+        let got = mode(&format!("{box2}perturbation = {a}"), 2);
+        assert!(
+            (got - expected).abs() < 1e-6,
+            "a = {a}: {got} against {expected}"
+        );
+    }
+    let box3 = "kind = \"layered\"\ndim = 3\nspacing = 0.05\nwidth = 1.0\nbreadth = 1.0\n\
+                light_thickness = 0.2\nheavy_thickness = 0.2\nlid = true\ndensity_ratio = 1.3\n\
+                perturbation = 0.1\nmodes_z = 1";
+    let got = mode(box3, 3);
+    assert!(
+        (got - 0.1005098).abs() < 1e-6,
+        "3-D: {got} against 0.1005098"
+    );
+}
