@@ -524,7 +524,15 @@ def growth_rate(exp, spec):
                 zorder=3,
             )
             tag(hollow, group_label(value) + ", cosh fit (cosh_growth_rate)")
-        trend = "the linear theory of each run's own set-up (line) and the cosh fit (hollow)"
+        mode = grouped_points(exp.runs, "atwood", "mode_growth_rate", spec.group or "method")
+        for index, (value, pts) in enumerate(mode.items()):
+            mx, my = zip(*pts, strict=True)
+            crosses = ax.scatter(mx, my, s=60, color=color(index), marker="+", zorder=4)
+            tag(crosses, group_label(value) + ", seeded mode (mode_growth_rate)")
+        trend = (
+            "the linear theory of each run's own set-up (line), the cosh fit of the tallest "
+            "light column (hollow) and of the seeded mode's amplitude (+)"
+        )
     else:
         coefficient = sqrt_fit([p for pts in groups.values() for p in pts])
         trend = "the linear-theory trend σ ∝ √A (constant fitted by least squares)"
