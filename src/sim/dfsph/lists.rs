@@ -54,6 +54,8 @@ pub(super) struct Lists<const D: usize> {
     /// Wall neighbours of each particle, in the last slots.
     pub walls: Vec<u32>,
     pub nbr: Vec<u32>,
+    /// The neighbour's volume times the kernel gradient, `V_j ∇_i W_ij` (the volumes are
+    /// fixed over a step, so every pass of the solves reads one vector per slot).
     pub grad: Vec<Vector<D>>,
     /// For the slots of a wall particle, the Shepard weights `W_bf / Σ_f W_bf` over its
     /// fluid neighbours `f`; for a fluid particle the kernel values.
@@ -289,7 +291,7 @@ impl<const D: usize> Lists<D> {
                     };
                     if nf + nw <= stride {
                         nbr[slot] = j as u32;
-                        grad[slot] = gr;
+                        grad[slot] = gr * vol[j];
                         shepard[slot] = w;
                     }
                 });
@@ -347,6 +349,20 @@ impl<const D: usize> Lists<D> {
                     *hydrostatic = hyd / sum;
                 }
             });
+    }
+
+    /// Particle `i`'s fluid neighbours and their `V_j ∇_i W_ij`.
+    #[inline(always)]
+    pub fn fluid_slots(&self, i: usize) -> (&[u32], &[Vector<D>]) {
+        let r = self.range(i);
+        (&self.nbr[r.clone()], &self.grad[r])
+    }
+
+    /// Particle `i`'s wall neighbours and their `V_b ∇_i W_ib`.
+    #[inline(always)]
+    pub fn wall_slots(&self, i: usize) -> (&[u32], &[Vector<D>]) {
+        let r = self.wall_range(i);
+        (&self.nbr[r.clone()], &self.grad[r])
     }
 
     /// The slots of particle `i`'s fluid neighbours.

@@ -101,14 +101,14 @@ impl<const D: usize> Solve<'_, D> {
                 }
                 let own = dp[i];
                 let mut sum = Vector::<D>::ZERO;
-                for s in lists.range(i) {
-                    let j = lists.nbr[s] as usize;
-                    sum += lists.grad[s] * (vol[j] * (dp[j] + own));
+                let (nbr, grad) = lists.fluid_slots(i);
+                for (&j, &g) in nbr.iter().zip(grad) {
+                    sum += g * (dp[j as usize] + own);
                 }
-                for s in lists.wall_range(i) {
-                    let b = lists.nbr[s] as usize;
-                    let wall = if mirrored { own } else { wall_dp[b] };
-                    sum += lists.grad[s] * (vol[b] * (wall + own));
+                let (nbr, grad) = lists.wall_slots(i);
+                for (&b, &g) in nbr.iter().zip(grad) {
+                    let wall = if mirrored { own } else { wall_dp[b as usize] };
+                    sum += g * (wall + own);
                 }
                 *v -= sum * (scale * vol[i] / lists.inertia[i]);
             });
@@ -120,7 +120,7 @@ impl<const D: usize> Solve<'_, D> {
     /// returns the mean error over the fluid.
     pub fn residual(&mut self, pres: &mut [f64], vel: &[Vector<D>], kind: &[Kind]) -> f64 {
         let lists = self.lists;
-        let (vol, dt, mode) = (&lists.vol[..], self.dt, self.mode);
+        let (dt, mode) = (self.dt, self.mode);
         let scale = lists.omega / (dt * dt);
         let wall_dp: &[f64] = self.wall_dp;
         let weight = self.weight;
@@ -144,12 +144,13 @@ impl<const D: usize> Solve<'_, D> {
                 }
                 let vi = vel[i];
                 let mut rate = 0.0;
-                for s in lists.range(i) {
-                    let j = lists.nbr[s] as usize;
-                    rate += vol[j] * (vi - vel[j]).dot(lists.grad[s]);
+                let (nbr, grad) = lists.fluid_slots(i);
+                for (&j, &g) in nbr.iter().zip(grad) {
+                    rate += (vi - vel[j as usize]).dot(g);
                 }
-                for s in lists.wall_range(i) {
-                    rate += vol[lists.nbr[s] as usize] * vi.dot(lists.grad[s]);
+                let (_, grad) = lists.wall_slots(i);
+                for &g in grad {
+                    rate += vi.dot(g);
                 }
                 let e = match mode {
                     Mode::Density => site.c + dt * rate,

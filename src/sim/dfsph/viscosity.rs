@@ -44,7 +44,6 @@ pub(super) fn non_pressure<const D: usize>(
         return;
     }
     let eta2 = 0.01 * setup.h * setup.h;
-    let vol = &lists.vol[..];
     let domain = setup.domain;
     acc.par_iter_mut()
         .enumerate()
@@ -59,7 +58,8 @@ pub(super) fn non_pressure<const D: usize>(
             for s in lists.range(i).chain(lists.wall_range(i)) {
                 let j = lists.nbr[s] as usize;
                 let rij = domain.delta(pos[i], pos[j]);
-                let f = vol[j] * (mu_i + mu(setup, kind[j], mu_i)) * rij.dot(lists.grad[s])
+                // `lists.grad` holds `V_j ∇W_ij`.
+                let f = (mu_i + mu(setup, kind[j], mu_i)) * rij.dot(lists.grad[s])
                     / (rij.norm2() + eta2);
                 sum += (vel[i] - vel[j]) * f;
             }
@@ -192,8 +192,8 @@ struct Operator<'a, const D: usize> {
 }
 
 impl<const D: usize> Operator<'_, D> {
-    /// Pair coefficient `2 (d + 2) V_i V_j μ_ij / (r² + η²)` (harmonic mean viscosity) and
-    /// `r_ij`.
+    /// Pair coefficient `2 (d + 2) V_i μ_ij / (r² + η²)` (harmonic mean viscosity; the
+    /// lists' gradients carry `V_j`) and `r_ij`.
     #[inline(always)]
     fn pair(&self, i: usize, j: usize, mu_i: f64) -> (f64, Vector<D>) {
         let rij = self.setup.domain.delta(self.pos[i], self.pos[j]);
@@ -204,9 +204,8 @@ impl<const D: usize> Operator<'_, D> {
         } else {
             0.0
         };
-        let vol = &self.lists.vol;
         (
-            self.lap * vol[i] * vol[j] * mu_ij / (rij.norm2() + self.eta2),
+            self.lap * self.lists.vol[i] * mu_ij / (rij.norm2() + self.eta2),
             rij,
         )
     }
