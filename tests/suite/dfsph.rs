@@ -10,7 +10,15 @@ use sphlab::setup::{build, Setup};
 use sphlab::sim::method::Method;
 use sphlab::sim::stability::Limits;
 
-/// The method as validation/dam_break.toml gives it.
+/// The method as validation/dam_break.toml gives it (and `sphlab bench --case standard`).
+const DFSPH_DAM_BREAK: &str = r#"
+integrator = "dfsph"
+h_factor = 1.0
+time_step = { cfl = { courant = 0.6, max_dt = 0.002 } }
+dfsph = { spectral_radius = 0.98 }
+"#;
+
+/// The default solve at steps of at most 1 ms.
 const DFSPH: &str = r#"
 integrator = "dfsph"
 h_factor = 1.0
@@ -77,6 +85,16 @@ fn an_incompressible_column_holds_its_volume() {
         "mean density error reached {worst:.3e}"
     );
     assert!(iterations >= 2.0, "the solve iterates ({iterations})");
+    // The dam-break variant's steps (Courant 0.6, up to 2 ms) carry a larger linearisation
+    // error (measured 3.4e-4 at 0.05, 6.8e-4 at 0.02 to 0.7 s): within the issue's 0.1 %.
+    let mut s = setup("kind = \"dam_break\"\nspacing = 0.05", DFSPH_DAM_BREAK);
+    let mut worst = 0.0f64;
+    run_to(&mut s, 0.4, |d| {
+        worst = worst.max(d.mean_density_error);
+        let solve = d.get("density_solve_error").expect("a dfsph column");
+        assert!(solve <= tolerance, "density solve error {solve:.3e}");
+    });
+    assert!(worst <= 1e-3, "mean density error reached {worst:.3e}");
 }
 
 /// Bits of every particle's position, velocity and pressure after `steps` steps.
@@ -86,7 +104,7 @@ fn state(threads: usize, steps: usize) -> Vec<(u32, [u64; 5])> {
         .build()
         .expect("thread pool");
     pool.install(|| {
-        let mut s = setup("kind = \"dam_break\"\nspacing = 0.02", DFSPH);
+        let mut s = setup("kind = \"dam_break\"\nspacing = 0.02", DFSPH_DAM_BREAK);
         assert!(s.n_fluid > 1000, "enough particles to split the passes");
         for _ in 0..steps {
             s.sim.advance().expect("stable");
