@@ -201,6 +201,22 @@ pub const COLUMNS: &[Column<Row>] = &[
         0,
         |r| r.bytes_per_particle,
     ),
+    fixed(
+        "accounted_bytes_per_particle",
+        "B",
+        "scaling cases: the capacities of the particle fields, cell grid (with the sort's \
+         spares), neighbour lists and evaluation buffers after the case, over its particles \
+         (what the engine holds, independent of the allocator's reuse of freed memory)",
+        0,
+        |r| r.memory.map(|m| m.accounted),
+    ),
+    fixed(
+        "list_bytes_per_particle",
+        "B",
+        "scaling cases: the neighbour lists' share of `accounted_bytes_per_particle`",
+        0,
+        |r| r.memory.map(|m| m.lists),
+    ),
 ];
 
 /// One measured row.
@@ -237,6 +253,18 @@ pub struct Row {
     pub front_rms_error: Option<f64>,
     /// The creeping-flow solver's cost and accuracy (stokes case only).
     pub stokes: Option<StokesCost>,
+    /// The engine's buffers, counted (`scaling` cases only).
+    pub memory: Option<Accounted>,
+}
+
+/// Bytes per particle (walls included) the engine's buffers hold, from their capacities.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Accounted {
+    /// Particle fields, cell grid with the sort's spares, neighbour lists and evaluation
+    /// buffers.
+    pub accounted: f64,
+    /// The neighbour lists alone (list starts, words, positions of the last build).
+    pub lists: f64,
 }
 
 impl Row {
@@ -416,6 +444,13 @@ fn time_steps<const D: usize>(
         }
         let taken = s.sim.step - step0;
         let added = (rss_mb() - rss_before).max(0.0) * 1024.0 * 1024.0;
+        let w = &s.sim.work;
+        let lists = w.list.heap_bytes();
+        let buffers = 8
+            * (w.near.capacity() + w.scratch.capacity() + w.vol.capacity() + w.p_rho2.capacity())
+            + 4 * w.neighbours.capacity();
+        let all = s.sim.particles.heap_bytes() + w.grid.heap_bytes() + lists + buffers;
+        let per = |b: usize| b as f64 / s.sim.particles.len() as f64;
         Row {
             method: name.into(),
             dim: D,
@@ -432,6 +467,10 @@ fn time_steps<const D: usize>(
             case: "scaling",
             front_rms_error: None,
             stokes: None,
+            memory: Some(Accounted {
+                accounted: per(all),
+                lists: per(lists),
+            }),
         }
     })
 }
@@ -488,6 +527,7 @@ fn standard(label: &str, definition: &str, spacing: f64, end: f64) -> Row {
             case: "standard",
             front_rms_error: rms_relative_error(&front, &reference, 3.0, 0.0).filter(|_| !failed),
             stokes: None,
+            memory: None,
         }
     })
 }
@@ -551,6 +591,7 @@ fn stokes(per_height: usize) -> Row {
                 nonzeros: st.nonzeros,
                 vrms0_error: vrms0 / VRMS_LINEAR - 1.0,
             }),
+            memory: None,
         }
     })
 }
@@ -610,6 +651,7 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
             case: "search",
             front_rms_error: None,
             stokes: None,
+            memory: None,
         };
         [row("all_pairs", brute), row("cell_grid", cells)]
     })

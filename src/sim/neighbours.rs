@@ -9,7 +9,7 @@
 //! built per particle and a warm sort allocates nothing.
 
 use super::domain::Domain;
-use super::particles::Particles;
+use super::particles::{Particles, PermuteSpare};
 use super::vector::Vector;
 use rayon::prelude::*;
 
@@ -30,7 +30,8 @@ pub struct CellGrid<const D: usize> {
     scratch_keys: Vec<u32>,
     perm: Vec<u32>,
     next: Vec<u32>,
-    back: Particles<D>,
+    /// The spare buffers of the permutation.
+    spare: PermuteSpare<D>,
 }
 
 impl<const D: usize> CellGrid<D> {
@@ -84,7 +85,7 @@ impl<const D: usize> CellGrid<D> {
             scratch_keys: Vec::new(),
             perm: Vec::new(),
             next: Vec::new(),
-            back: Particles::default(),
+            spare: PermuteSpare::default(),
         }
     }
 
@@ -134,8 +135,26 @@ impl<const D: usize> CellGrid<D> {
             self.perm[slot] = i as u32;
             self.keys[slot] = k;
         }
-        particles.permute_into(&self.perm, &mut self.back);
-        std::mem::swap(particles, &mut self.back);
+        particles.permute(&self.perm, &mut self.spare);
+    }
+
+    /// [`CellGrid::sort`] with `vectors` lent as the spare of the vector fields (a buffer the
+    /// caller is about to overwrite): it comes back holding another allocation of at least
+    /// the particle count, its contents unspecified.
+    pub fn sort_lending(&mut self, particles: &mut Particles<D>, vectors: &mut Vec<Vector<D>>) {
+        std::mem::swap(&mut self.spare.vectors, vectors);
+        self.sort(particles);
+        std::mem::swap(&mut self.spare.vectors, vectors);
+    }
+
+    /// Heap bytes the grid holds (capacities: cell ranges, keys, permutation, spares).
+    pub fn heap_bytes(&self) -> usize {
+        4 * (self.cell_start.capacity()
+            + self.keys.capacity()
+            + self.scratch_keys.capacity()
+            + self.perm.capacity()
+            + self.next.capacity())
+            + self.spare.heap_bytes()
     }
 
     /// The permutation of the last [`CellGrid::sort`]: new index `n` holds the particle that
@@ -279,19 +298,28 @@ impl<const D: usize> CellGrid<D> {
 /// skin of zero they are rebuilt at every evaluation and give the cell grid's neighbours in
 /// its order, bit for bit.
 ///
-/// Each entry packs the neighbour's index with the periodic image its difference is taken
-/// from, so `r_ij = (x_i + shift) - x_j` is computed exactly as the grid computes it; a
-/// difference longer than half a period (one of the two was wrapped across a periodic side
+/// Storage is 16-bit words. A particle's list is a sequence of segments: a header of three
+/// words (the first neighbour's index `j0` packed with the periodic image its differences are
+/// taken from, low half then high half; then the segment's entry count) followed by one word
+/// per entry, the offset `j - j0`. The grid finds candidates in increasing index within each
+/// image, and the 3^(D-1) rows of cells around a particle are a few thousand particles
+/// apart, so a segment usually holds a whole image's neighbours: a 2-D list is one segment,
+/// a 3-D one (two planes of cells farther apart than 2^16 particles at 1e6) about three. A
+/// new segment starts when the image changes, the index falls back, the offset would pass
+/// 65,535 or the count would, so any particle count up to 2^27 is stored exactly. In 3-D at
+/// 1e6 particles an entry costs 2 bytes (and 6 per segment) against 4 for a 32-bit index.
+///
+/// Each difference `r_ij = (x_i + shift) - x_j` is computed exactly as the grid computes it;
+/// a difference longer than half a period (one of the two was wrapped across a periodic side
 /// since the build) is brought back to the nearest image. The lists index the particles in
 /// the order of their build: only [`NeighbourList::update`] may reorder them.
 #[derive(Clone, Debug)]
 pub struct NeighbourList<const D: usize> {
     radius2: f64,
     rebuild2: f64,
-    /// `start[i]..start[i + 1]` are particle `i`'s entries.
+    /// `start[i]..start[i + 1]` are particle `i`'s words.
     start: Vec<u32>,
-    entries: Vec<u32>,
-    counts: Vec<u32>,
+    words: Vec<u16>,
     /// Positions at the last build.
     built_at: Vec<Vector<D>>,
     shifts: Vec<Vector<D>>,
@@ -302,9 +330,11 @@ pub struct NeighbourList<const D: usize> {
     builds: u64,
 }
 
-/// Bits of an entry that hold the image code (3^3 = 27 images fit in 5 bits).
+/// Bits of a segment's first index that hold the image code (3^3 = 27 images fit in 5 bits).
 const CODE_BITS: u32 = 5;
 const INDEX_MASK: u32 = (1 << (32 - CODE_BITS)) - 1;
+/// Words of a segment header: the packed first index (two words) and the entry count.
+const HEADER: usize = 3;
 
 impl<const D: usize> NeighbourList<D> {
     /// Lists for interactions up to `radius` with a skin of `skin` (m); the grid must have
@@ -314,8 +344,7 @@ impl<const D: usize> NeighbourList<D> {
             radius2: radius * radius,
             rebuild2: 0.25 * skin * skin,
             start: Vec::new(),
-            entries: Vec::new(),
-            counts: Vec::new(),
+            words: Vec::new(),
             built_at: Vec::new(),
             shifts: (0..3usize.pow(D as u32))
                 .map(|c| grid.image_shift(c))
@@ -358,43 +387,52 @@ impl<const D: usize> NeighbourList<D> {
 
     /// Rebuilds the lists when they are stale: sorts the particles by cell and records, for
     /// each, the particles within the radius plus the skin. Returns true when it rebuilt.
+    /// The word buffer grows to 1/64 over what a build needs, so that small growths reuse
+    /// it; it never shrinks (a warm step allocates nothing).
     pub fn update(&mut self, grid: &mut CellGrid<D>, particles: &mut Particles<D>) -> bool {
         if !self.stale(&particles.pos) {
             return false;
         }
-        grid.sort(particles);
+        // The positions of the last build are overwritten below: their buffer is the sort's
+        // spare.
+        grid.sort_lending(particles, &mut self.built_at);
         let pos = &particles.pos[..];
         let n = pos.len();
         assert!(
             n <= INDEX_MASK as usize,
             "too many particles for the neighbour lists"
         );
-        self.counts.clear();
-        self.counts.resize(n, 0);
-        self.counts
+        // Words per particle into start[i + 1], then their running sum.
+        self.start.clear();
+        self.start.resize(n + 1, 0);
+        self.start[1..]
             .par_iter_mut()
             .enumerate()
             .with_min_len(super::MIN_CHUNK)
-            .for_each(|(i, c)| {
-                let mut k = 0u32;
-                grid.for_each_around(pos, pos[i], grid.keys[i] as usize, &mut |_, _, _, _| k += 1);
-                *c = k;
-            });
-        self.start.clear();
-        self.start.reserve(n + 1);
-        self.start.push(0);
-        let mut total = 0u32;
-        for &c in &self.counts {
-            total += c;
-            self.start.push(total);
+            .for_each(|(i, c)| *c = encode(grid, pos, i, |_, _| {}) as u32);
+        let mut total = 0u64;
+        for c in &mut self.start[1..] {
+            total += u64::from(*c);
+            *c = u32::try_from(total).expect("neighbour list words fit in 32 bits");
         }
-        self.entries.clear();
-        self.entries.resize(total as usize, 0);
-        fill(grid, pos, &self.start, 0, n, &mut self.entries);
+        let total = total as usize;
+        self.words.clear();
+        if self.words.capacity() < total {
+            self.words.reserve_exact(total + total / 64);
+        }
+        self.words.resize(total, 0);
+        fill(grid, pos, &self.start, 0, n, &mut self.words);
         self.built_at.clear();
         self.built_at.extend_from_slice(pos);
         self.builds += 1;
         true
+    }
+
+    /// Heap bytes the lists hold (capacities: list starts, words, positions of the build).
+    pub fn heap_bytes(&self) -> usize {
+        4 * self.start.capacity()
+            + 2 * self.words.capacity()
+            + self.built_at.capacity() * std::mem::size_of::<Vector<D>>()
     }
 
     /// Calls `f(j, r_ij, r_ij^2)` for every particle `j` (including `i` itself) within the
@@ -409,23 +447,71 @@ impl<const D: usize> NeighbourList<D> {
         mut f: F,
     ) {
         let xi = pos[i];
-        let (a, b) = (self.start[i] as usize, self.start[i + 1] as usize);
-        for &e in &self.entries[a..b] {
-            let j = (e & INDEX_MASK) as usize;
-            let mut rij = (xi + self.shifts[(e >> (32 - CODE_BITS)) as usize]) - pos[j];
-            if self.any_periodic {
-                // `i` or `j` may have been wrapped across a periodic side since the build.
-                rij = self.nearest(rij);
+        let (mut k, b) = (self.start[i] as usize, self.start[i + 1] as usize);
+        while k < b {
+            let head = u32::from(self.words[k]) | u32::from(self.words[k + 1]) << 16;
+            let count = self.words[k + 2] as usize;
+            let j0 = (head & INDEX_MASK) as usize;
+            let xs = xi + self.shifts[(head >> (32 - CODE_BITS)) as usize];
+            k += HEADER;
+            for &o in &self.words[k..k + count] {
+                let j = j0 + o as usize;
+                let mut rij = xs - pos[j];
+                if self.any_periodic {
+                    // `i` or `j` may have been wrapped across a periodic side since the build.
+                    rij = self.nearest(rij);
+                }
+                let r2 = rij.norm2();
+                if r2 < self.radius2 {
+                    f(j, rij, r2);
+                }
             }
-            let r2 = rij.norm2();
-            if r2 < self.radius2 {
-                f(j, rij, r2);
-            }
+            k += count;
         }
     }
 }
 
-/// Writes the entries of particles `lo..hi` into `out` (which starts at `start[lo]`),
+/// Encodes particle `i`'s list (the grid's candidates within its radius, in its order) as
+/// segments, handing each word to `put(position, word)`; returns the number of words.
+#[inline(always)]
+fn encode<const D: usize>(
+    grid: &CellGrid<D>,
+    pos: &[Vector<D>],
+    i: usize,
+    mut put: impl FnMut(usize, u16),
+) -> usize {
+    let max = u16::MAX as usize;
+    let mut k = 0usize;
+    // The open segment: its header's position, first index, image code and entry count.
+    let mut open: Option<(usize, usize, usize, usize)> = None;
+    let mut last = 0usize;
+    grid.for_each_around(pos, pos[i], grid.keys[i] as usize, &mut |j, _, _, code| {
+        let fits = matches!(open, Some((_, j0, c, count))
+            if c == code && j > last && j - j0 <= max && count < max);
+        if !fits {
+            if let Some((h, _, _, count)) = open {
+                put(h + 2, count as u16);
+            }
+            let head = j as u32 | (code as u32) << (32 - CODE_BITS);
+            put(k, head as u16);
+            put(k + 1, (head >> 16) as u16);
+            open = Some((k, j, code, 0));
+            k += HEADER;
+        }
+        if let Some((_, j0, _, count)) = open.as_mut() {
+            put(k, (j - *j0) as u16);
+            *count += 1;
+        }
+        k += 1;
+        last = j;
+    });
+    if let Some((h, _, _, count)) = open {
+        put(h + 2, count as u16);
+    }
+    k
+}
+
+/// Writes the words of particles `lo..hi` into `out` (which starts at `start[lo]`),
 /// splitting the range in two halves on separate workers down to a few hundred particles.
 fn fill<const D: usize>(
     grid: &CellGrid<D>,
@@ -433,7 +519,7 @@ fn fill<const D: usize>(
     start: &[u32],
     lo: usize,
     hi: usize,
-    out: &mut [u32],
+    out: &mut [u16],
 ) {
     if hi - lo > super::MIN_CHUNK {
         let mid = lo + (hi - lo) / 2;
@@ -444,12 +530,10 @@ fn fill<const D: usize>(
         );
         return;
     }
-    let mut k = 0;
     for i in lo..hi {
-        grid.for_each_around(pos, pos[i], grid.keys[i] as usize, &mut |j, _, _, code| {
-            out[k] = j as u32 | (code as u32) << (32 - CODE_BITS);
-            k += 1;
-        });
+        let a = (start[i] - start[lo]) as usize;
+        let words = &mut out[a..(start[i + 1] - start[lo]) as usize];
+        encode(grid, pos, i, |k, w| words[k] = w);
     }
 }
 

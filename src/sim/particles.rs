@@ -90,24 +90,77 @@ impl<const D: usize> Particles<D> {
         self.kind.iter().filter(|k| k.is_fluid()).count()
     }
 
-    /// Writes `self` permuted by `perm` (new index `n` takes old index `perm[n]`) into `out`,
-    /// reusing `out`'s allocations.
-    pub fn permute_into(&self, perm: &[u32], out: &mut Particles<D>) {
-        fn gather<T: Copy>(src: &[T], perm: &[u32], dst: &mut Vec<T>) {
-            dst.clear();
-            dst.extend(perm.iter().map(|&k| src[k as usize]));
+    /// Reorders every field by `perm` (new index `n` takes old index `perm[n]`), one field at
+    /// a time through `spare`, whose buffers it trades with the fields': a sort holds one
+    /// field's copy (`vectors`, 8 D bytes per particle) instead of a second set of particles.
+    /// Once `spare` has grown to the particle count, a permutation allocates nothing.
+    pub fn permute(&mut self, perm: &[u32], spare: &mut PermuteSpare<D>) {
+        fn gather<T: Copy>(field: &mut Vec<T>, perm: &[u32], spare: &mut Vec<T>) {
+            spare.clear();
+            spare.extend(perm.iter().map(|&k| field[k as usize]));
+            std::mem::swap(field, spare);
         }
-        gather(&self.pos, perm, &mut out.pos);
-        gather(&self.vel, perm, &mut out.vel);
-        gather(&self.mass, perm, &mut out.mass);
-        gather(&self.rho, perm, &mut out.rho);
-        gather(&self.p, perm, &mut out.p);
-        gather(&self.kind, perm, &mut out.kind);
-        gather(&self.id, perm, &mut out.id);
-        gather(&self.acc, perm, &mut out.acc);
-        gather(&self.drho, perm, &mut out.drho);
-        gather(&self.vel_start, perm, &mut out.vel_start);
-        gather(&self.rho_start, perm, &mut out.rho_start);
-        gather(&self.pos_start, perm, &mut out.pos_start);
+        let PermuteSpare {
+            vectors,
+            reals,
+            ids,
+            kinds,
+        } = spare;
+        gather(&mut self.pos, perm, vectors);
+        gather(&mut self.vel, perm, vectors);
+        gather(&mut self.acc, perm, vectors);
+        gather(&mut self.vel_start, perm, vectors);
+        gather(&mut self.pos_start, perm, vectors);
+        gather(&mut self.mass, perm, reals);
+        gather(&mut self.rho, perm, reals);
+        gather(&mut self.p, perm, reals);
+        gather(&mut self.drho, perm, reals);
+        gather(&mut self.rho_start, perm, reals);
+        gather(&mut self.kind, perm, kinds);
+        gather(&mut self.id, perm, ids);
+    }
+
+    /// Heap bytes the fields hold (their capacities).
+    pub fn heap_bytes(&self) -> usize {
+        fn b<T>(v: &Vec<T>) -> usize {
+            v.capacity() * std::mem::size_of::<T>()
+        }
+        b(&self.pos)
+            + b(&self.vel)
+            + b(&self.acc)
+            + b(&self.vel_start)
+            + b(&self.pos_start)
+            + b(&self.mass)
+            + b(&self.rho)
+            + b(&self.p)
+            + b(&self.drho)
+            + b(&self.rho_start)
+            + b(&self.kind)
+            + b(&self.id)
+    }
+}
+
+/// The spare buffers of [`Particles::permute`], one per element type. `vectors` may be lent
+/// by a caller that has a free `Vec<Vector<D>>` at sort time (the neighbour lists lend the
+/// positions of their last build, which a rebuild overwrites anyway).
+#[derive(Clone, Debug, Default)]
+pub struct PermuteSpare<const D: usize> {
+    /// Spare of the vector fields.
+    pub vectors: Vec<Vector<D>>,
+    /// Spare of the real fields.
+    pub reals: Vec<f64>,
+    /// Spare of the identities.
+    pub ids: Vec<u32>,
+    /// Spare of the kinds.
+    pub kinds: Vec<Kind>,
+}
+
+impl<const D: usize> PermuteSpare<D> {
+    /// Heap bytes the spares hold (their capacities).
+    pub fn heap_bytes(&self) -> usize {
+        self.vectors.capacity() * std::mem::size_of::<Vector<D>>()
+            + self.reals.capacity() * 8
+            + self.ids.capacity() * 4
+            + self.kinds.capacity() * std::mem::size_of::<Kind>()
     }
 }
