@@ -204,9 +204,9 @@ pub const COLUMNS: &[Column<Row>] = &[
     fixed(
         "accounted_bytes_per_particle",
         "B",
-        "scaling cases: the capacities of the particle fields, cell grid (with the sort's \
-         spares), neighbour lists and evaluation buffers after the case, over its particles \
-         (what the engine holds, independent of the allocator's reuse of freed memory)",
+        "scaling cases: the bytes the particle fields, cell grid (with the sort's spares), \
+         neighbour lists and evaluation buffers hold after the case (their lengths), over its \
+         particles: what the engine uses, whatever the allocator reuses",
         0,
         |r| r.memory.map(|m| m.accounted),
     ),
@@ -257,7 +257,7 @@ pub struct Row {
     pub memory: Option<Accounted>,
 }
 
-/// Bytes per particle (walls included) the engine's buffers hold, from their capacities.
+/// Bytes per particle (walls included) the engine's buffers hold, from their lengths.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Accounted {
     /// Particle fields, cell grid with the sort's spares, neighbour lists and evaluation
@@ -446,9 +446,8 @@ fn time_steps<const D: usize>(
         let added = (rss_mb() - rss_before).max(0.0) * 1024.0 * 1024.0;
         let w = &s.sim.work;
         let lists = w.list.heap_bytes();
-        let buffers = 8
-            * (w.near.capacity() + w.scratch.capacity() + w.vol.capacity() + w.p_rho2.capacity())
-            + 4 * w.neighbours.capacity();
+        let buffers = 8 * (w.near.len() + w.scratch.len() + w.vol.len() + w.p_rho2.len())
+            + 4 * w.neighbours.len();
         let all = s.sim.particles.heap_bytes() + w.grid.heap_bytes() + lists + buffers;
         let per = |b: usize| b as f64 / s.sim.particles.len() as f64;
         Row {

@@ -147,13 +147,14 @@ impl<const D: usize> CellGrid<D> {
         std::mem::swap(&mut self.spare.vectors, vectors);
     }
 
-    /// Heap bytes the grid holds (capacities: cell ranges, keys, permutation, spares).
+    /// Bytes the grid holds (lengths, as [`Particles::heap_bytes`]: cell ranges, keys,
+    /// permutation, the sort's spares).
     pub fn heap_bytes(&self) -> usize {
-        4 * (self.cell_start.capacity()
-            + self.keys.capacity()
-            + self.scratch_keys.capacity()
-            + self.perm.capacity()
-            + self.next.capacity())
+        4 * (self.cell_start.len()
+            + self.keys.len()
+            + self.scratch_keys.len()
+            + self.perm.len()
+            + self.next.len())
             + self.spare.heap_bytes()
     }
 
@@ -428,11 +429,12 @@ impl<const D: usize> NeighbourList<D> {
         true
     }
 
-    /// Heap bytes the lists hold (capacities: list starts, words, positions of the build).
+    /// Bytes the lists hold (lengths, as [`Particles::heap_bytes`]: list starts, words,
+    /// positions of the last build).
     pub fn heap_bytes(&self) -> usize {
-        4 * self.start.capacity()
-            + 2 * self.words.capacity()
-            + self.built_at.capacity() * std::mem::size_of::<Vector<D>>()
+        4 * self.start.len()
+            + 2 * self.words.len()
+            + std::mem::size_of_val(self.built_at.as_slice())
     }
 
     /// Calls `f(j, r_ij, r_ij^2)` for every particle `j` (including `i` itself) within the

@@ -120,10 +120,11 @@ impl<const D: usize> Particles<D> {
         gather(&mut self.id, perm, ids);
     }
 
-    /// Heap bytes the fields hold (their capacities).
+    /// Bytes the fields hold (their lengths: capacity reserved beyond a length is never
+    /// written, so never resident).
     pub fn heap_bytes(&self) -> usize {
-        fn b<T>(v: &Vec<T>) -> usize {
-            v.capacity() * std::mem::size_of::<T>()
+        fn b<T>(v: &[T]) -> usize {
+            std::mem::size_of_val(v)
         }
         b(&self.pos)
             + b(&self.vel)
@@ -156,11 +157,11 @@ pub struct PermuteSpare<const D: usize> {
 }
 
 impl<const D: usize> PermuteSpare<D> {
-    /// Heap bytes the spares hold (their capacities).
+    /// Bytes the spares hold (their lengths, as [`Particles::heap_bytes`]).
     pub fn heap_bytes(&self) -> usize {
-        self.vectors.capacity() * std::mem::size_of::<Vector<D>>()
-            + self.reals.capacity() * 8
-            + self.ids.capacity() * 4
-            + self.kinds.capacity() * std::mem::size_of::<Kind>()
+        std::mem::size_of_val(self.vectors.as_slice())
+            + std::mem::size_of_val(self.reals.as_slice())
+            + std::mem::size_of_val(self.ids.as_slice())
+            + std::mem::size_of_val(self.kinds.as_slice())
     }
 }
