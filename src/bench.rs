@@ -201,6 +201,22 @@ pub const COLUMNS: &[Column<Row>] = &[
         0,
         |r| r.bytes_per_particle,
     ),
+    fixed(
+        "accounted_bytes_per_particle",
+        "B",
+        "scaling cases: the bytes the particle fields, cell grid (with the sort's spares), \
+         neighbour lists and evaluation buffers hold after the case (their lengths), over its \
+         particles: what the engine uses, whatever the allocator reuses",
+        0,
+        |r| r.memory.map(|m| m.accounted),
+    ),
+    fixed(
+        "list_bytes_per_particle",
+        "B",
+        "scaling cases: the neighbour lists' share of `accounted_bytes_per_particle`",
+        0,
+        |r| r.memory.map(|m| m.lists),
+    ),
 ];
 
 /// One measured row.
@@ -237,6 +253,18 @@ pub struct Row {
     pub front_rms_error: Option<f64>,
     /// The creeping-flow solver's cost and accuracy (stokes case only).
     pub stokes: Option<StokesCost>,
+    /// The engine's buffers, counted (`scaling` cases only).
+    pub memory: Option<Accounted>,
+}
+
+/// Bytes per particle (walls included) the engine's buffers hold, from their lengths.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Accounted {
+    /// Particle fields, cell grid with the sort's spares, neighbour lists and evaluation
+    /// buffers.
+    pub accounted: f64,
+    /// The neighbour lists alone (list starts, words, positions of the last build).
+    pub lists: f64,
 }
 
 impl Row {
@@ -418,6 +446,12 @@ fn time_steps<const D: usize>(
         }
         let taken = s.sim.step - step0;
         let added = (rss_mb() - rss_before).max(0.0) * 1024.0 * 1024.0;
+        let w = &s.sim.work;
+        let lists = w.list.heap_bytes();
+        let buffers = 8 * (w.near.len() + w.scratch.len() + w.vol.len() + w.p_rho2.len())
+            + 4 * w.neighbours.len();
+        let all = s.sim.particles.heap_bytes() + w.grid.heap_bytes() + lists + buffers;
+        let per = |b: usize| b as f64 / s.sim.particles.len() as f64;
         Row {
             method: name.into(),
             dim: D,
@@ -434,6 +468,10 @@ fn time_steps<const D: usize>(
             case: "scaling",
             front_rms_error: None,
             stokes: None,
+            memory: Some(Accounted {
+                accounted: per(all),
+                lists: per(lists),
+            }),
         }
     })
 }
@@ -490,6 +528,7 @@ fn standard(label: &str, definition: &str, spacing: f64, end: f64) -> Row {
             case: "standard",
             front_rms_error: rms_relative_error(&front, &reference, 3.0, 0.0).filter(|_| !failed),
             stokes: None,
+            memory: None,
         }
     })
 }
@@ -553,6 +592,7 @@ fn stokes(per_height: usize) -> Row {
                 nonzeros: st.nonzeros,
                 vrms0_error: vrms0 / VRMS_LINEAR - 1.0,
             }),
+            memory: None,
         }
     })
 }
@@ -612,6 +652,7 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
             case: "search",
             front_rms_error: None,
             stokes: None,
+            memory: None,
         };
         [row("all_pairs", brute), row("cell_grid", cells)]
     })
