@@ -295,7 +295,7 @@ const VRMS_LINEAR: f64 = 1.853027e-4;
 /// DFSPH as `validation/dam_break.toml` runs it: the default tolerances, a support of two
 /// spacings (`h = dx`, as SPlisHSPlasH's), Courant number 0.6, steps of at most 2 ms and
 /// the Chebyshev acceleration tuned for this case (spectral radius 0.98, docs/dfsph.md).
-const DFSPH: &str = r#"
+pub const DFSPH: &str = r#"
 integrator = "dfsph"
 h_factor = 1.0
 time_step = { cfl = { courant = 0.6, max_dt = 0.002 } }

@@ -536,14 +536,12 @@ fn interface<const D: usize>(
 ) {
     let kz = if D == 3 { kz } else { 0.0 };
     let phi = |x: Vector<D>| (kx * x[0]).cos() * if kz != 0.0 { (kz * x[2]).cos() } else { 1.0 };
-    let area = extents::<D>(floor).iter().product::<f64>();
-    let norm = area / if kz != 0.0 { 4.0 } else { 2.0 };
+    let floor = extents::<D>(floor);
+    let norm = floor.iter().product::<f64>() / if kz != 0.0 { 4.0 } else { 2.0 };
     let mut moment = 0.0;
     let p = &sim.particles;
     let origin = [sim.domain.lo[0].max(0.0), sim.domain.lo[D - 1].max(0.0)];
-    let columns = Columns::new(origin, bin, &extents::<D>(floor), |e| {
-        (e / bin).ceil() as usize
-    });
+    let columns = Columns::new(origin, bin, &floor, |e| (e / bin).ceil() as usize);
     let mut top = vec![f64::NEG_INFINITY; columns.len()];
     let mut spike = f64::INFINITY;
     let (mut wrong, mut n) = (0usize, 0usize);

@@ -2,7 +2,7 @@
 
 use super::assembly::{self, two_layer_pressure, Region, Tank};
 use super::{
-    across_factor, positive, seeded_mode, Built, Context, Distribution, Fill, Probe, Scales, SceneKind,
+    across_factor, positive, across_wavenumber, Built, Context, Distribution, Fill, Probe, Scales, SceneKind,
 };
 use crate::physics::Physics;
 use crate::sim::vector::Vector;
@@ -179,7 +179,10 @@ impl SceneKind for Layered {
             width: self.width,
             breadth: self.breadth(),
             top: self.light_thickness + self.heavy_thickness,
-            mode: seeded_mode(self.modes_z, 2.0 * PI / self.width, 2.0 * PI, self.breadth()),
+            mode: [
+                2.0 * PI / self.width,
+                across_wavenumber(self.modes_z, 2.0 * PI, self.breadth()),
+            ],
         }
     }
 

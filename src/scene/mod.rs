@@ -367,7 +367,7 @@ pub fn across_factor<const D: usize>(
     angle: f64,
     breadth: f64,
 ) -> impl Fn(crate::sim::vector::Vector<D>) -> f64 + Copy {
-    let k = angle * modes_z as f64 / breadth;
+    let k = across_wavenumber(modes_z, angle, breadth);
     move |x| {
         if D == 3 && modes_z > 0 {
             (k * x[2]).cos()
@@ -377,11 +377,10 @@ pub fn across_factor<const D: usize>(
     }
 }
 
-/// The wavenumbers `[k_x, k_z]` of an interface seeded with `cos(k_x x)` times
-/// [`across_factor`]`(modes_z, angle, breadth)`: `k_z = angle modes_z / breadth` (0 when the
-/// mode is the same at every `z`; the diagnostics ignore it in 2-D).
-pub fn seeded_mode(modes_z: u32, k_x: f64, angle: f64, breadth: f64) -> [f64; 2] {
-    [k_x, angle * modes_z as f64 / breadth]
+/// The wavenumber `k_z = angle modes_z / breadth` of [`across_factor`] (0 when the
+/// perturbation is the same at every `z`; the diagnostics ignore it in 2-D).
+pub fn across_wavenumber(modes_z: u32, angle: f64, breadth: f64) -> f64 {
+    angle * modes_z as f64 / breadth
 }
 
 /// Checks that every `(key, value)` is positive: `scene.<key> must be > 0`.

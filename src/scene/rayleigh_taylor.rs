@@ -2,7 +2,7 @@
 
 use super::assembly::{self, two_layer_pressure, Region, Tank};
 use super::{
-    across_factor, fits, positive, seeded_mode, Built, Context, Distribution, Fill, Probe, Scales, SceneKind,
+    across_factor, fits, positive, across_wavenumber, Built, Context, Distribution, Fill, Probe, Scales, SceneKind,
 };
 use crate::physics::Physics;
 use crate::sim::vector::Vector;
@@ -129,7 +129,10 @@ impl SceneKind for RayleighTaylor {
             width: self.width,
             breadth: self.breadth(),
             top: self.height,
-            mode: seeded_mode(self.modes_z, 2.0 * PI / self.width, 2.0 * PI, self.breadth()),
+            mode: [
+                2.0 * PI / self.width,
+                across_wavenumber(self.modes_z, 2.0 * PI, self.breadth()),
+            ],
         }
     }
 

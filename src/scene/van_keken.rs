@@ -2,7 +2,7 @@
 
 use super::stokes_box::StokesBox;
 use super::{
-    across_factor, check_stokes, fits, positive, seeded_mode, Built, Context, Distribution, Fill, Probe, Scales,
+    across_factor, check_stokes, fits, positive, across_wavenumber, Built, Context, Distribution, Fill, Probe, Scales,
     SceneKind,
 };
 use crate::physics::Physics;
@@ -153,12 +153,10 @@ impl SceneKind for VanKeken {
             width: self.width,
             breadth: self.breadth(),
             top: self.height,
-            mode: seeded_mode(
-                self.modes_z,
+            mode: [
                 self.modes as f64 * PI / self.width,
-                PI,
-                self.breadth(),
-            ),
+                across_wavenumber(self.modes_z, PI, self.breadth()),
+            ],
         }
     }
 

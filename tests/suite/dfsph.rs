@@ -4,19 +4,13 @@
 //! run as unstable with its reason.
 
 use crate::harness::{assert_stays_at_rest, run_to};
+// The method as validation/dam_break.toml gives it: `sphlab bench --case standard`'s.
+use sphlab::bench::DFSPH as DFSPH_DAM_BREAK;
 use sphlab::physics::Physics;
 use sphlab::scene::Scene;
 use sphlab::setup::{build, Setup};
 use sphlab::sim::method::Method;
 use sphlab::sim::stability::Limits;
-
-/// The method as validation/dam_break.toml gives it (and `sphlab bench --case standard`).
-const DFSPH_DAM_BREAK: &str = r#"
-integrator = "dfsph"
-h_factor = 1.0
-time_step = { cfl = { courant = 0.6, max_dt = 0.002 } }
-dfsph = { spectral_radius = 0.98 }
-"#;
 
 /// The default solve at steps of at most 1 ms.
 const DFSPH: &str = r#"
