@@ -53,6 +53,7 @@
 
 mod lists;
 mod pressure;
+mod reference;
 mod viscosity;
 
 use super::domain::Domain;
@@ -65,6 +66,7 @@ use super::stability::Reason;
 use super::step::Params;
 use super::vector::Vector;
 use lists::Lists;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Smallest work unit handed to a rayon worker; results do not depend on it.
@@ -128,6 +130,13 @@ pub struct Dfsph {
     /// densities. An explicit viscosity is `method.viscosity = "morris1997"` instead.
     #[serde(default, deserialize_with = "optional_tag")]
     pub viscosity: Option<ImplicitViscosity>,
+    /// Solve for the pressure's departure from the hydrostatic pressure of the initial
+    /// layering, whose gradient is taken exactly (the well-balanced form of
+    /// [`reference`]): layered fluids of different densities at rest stay at rest, and a
+    /// displaced particle feels its buoyancy `g (1 - ρ_r/ρ0_i)` without the SPH
+    /// smoothing of the pressure's kink at the interface; default false.
+    #[serde(default)]
+    pub hydrostatic_reference: bool,
 }
 
 /// An implicit viscosity for the DFSPH solver.
@@ -188,6 +197,7 @@ impl Default for Dfsph {
             warm_start: true,
             spectral_radius: default_spectral_radius(),
             viscosity: None,
+            hydrostatic_reference: false,
         }
     }
 }
@@ -369,6 +379,11 @@ pub struct Solver<const D: usize> {
     previous: Vec<f64>,
     /// Work vectors of the implicit viscosity.
     cg: viscosity::Work<D>,
+    /// The hydrostatic reference (inactive without `hydrostatic_reference`).
+    reference: reference::Reference<D>,
+    /// `-p_h` at each particle's position of the last build (0 without the reference): the
+    /// lowest `p'` the density solve may set, so that `p >= 0`.
+    floor: Vec<f64>,
     fluid: usize,
     /// Statistics of the last step.
     pub stats: Stats,
@@ -391,6 +406,8 @@ impl<const D: usize> Solver<D> {
             err: Vec::new(),
             previous: Vec::new(),
             cg: viscosity::Work::default(),
+            reference: reference::Reference::default(),
+            floor: Vec::new(),
             fluid: 0,
             stats: Stats::default(),
             failed: None,
@@ -412,6 +429,7 @@ impl<const D: usize> Solver<D> {
         self.wall_dp = vec![0.0; n];
         self.err = vec![0.0; n];
         self.previous = vec![0.0; n];
+        self.floor = vec![0.0; n];
         self.lists.start(&k, p, grid, self.setup.spacing);
         self.build(&k, p, grid);
         // A fluid that fills its container (no particle at a free surface) starts with a
@@ -419,6 +437,18 @@ impl<const D: usize> Solver<D> {
         // at a lid.
         let filled =
             (0..p.len()).all(|i| !p.kind[i].is_fluid() || self.lists.sites[i].c >= FILLED - 1.0);
+        if self.params.hydrostatic_reference {
+            let s = &self.setup;
+            self.reference =
+                reference::Reference::new(p, s.gravity, &s.rest_density, s.spacing, filled);
+            self.reference_terms(p);
+            // The departure starts at zero: the fluid starts at the reference pressure.
+            for i in 0..n {
+                if p.kind[i].is_fluid() {
+                    p.p[i] = -self.floor[i];
+                }
+            }
+        }
         if filled {
             let rho = self.setup.rest_density.iter().cloned().fold(0.0, f64::max);
             let background = rho * self.setup.gravity.norm() * k.support();
@@ -446,12 +476,60 @@ impl<const D: usize> Solver<D> {
         self.lists
             .permute(grid.permutation(), &mut self.divergence_pressure);
         self.lists.build(k, p, grid, &self.setup);
+        self.reference_terms(p);
+    }
+
+    /// With the hydrostatic reference, at the positions of the lists: the floors
+    /// `-p_h(s_i)`, and each wall's extrapolation term for `p'`: Adami et al.'s hydrostatic
+    /// term with the body force of the departure, `g (1 - ρ_r/ρ0_f)`, in place of `g`,
+    /// `h'_b = Σ_f w_bf (ρ0_f - ρ_r(s_f)) g·(x_b - x_f)` (zero for a wall beside a layer at
+    /// rest, so `p'_b = Σ_f w_bf p'_f`).
+    fn reference_terms(&mut self, p: &Particles<D>) {
+        if !self.reference.is_active() {
+            return;
+        }
+        let (reference, lists) = (&self.reference, &mut self.lists);
+        let (pos, kind) = (&p.pos[..], &p.kind[..]);
+        let (stride, count, nbr, shepard) =
+            (lists.stride, &lists.count, &lists.nbr, &lists.shepard);
+        let (gravity, domain) = (self.setup.gravity, &self.setup.domain);
+        self.floor
+            .par_iter_mut()
+            .zip(lists.hydrostatic.par_iter_mut())
+            .enumerate()
+            .with_min_len(MIN_CHUNK)
+            .for_each(|(i, (floor, h))| {
+                *floor = -reference.at(pos[i]).1;
+                if !kind[i].is_fluid() {
+                    let slots = i * stride..i * stride + count[i] as usize;
+                    let mut sum = 0.0;
+                    for s in slots {
+                        let f = nbr[s] as usize;
+                        let rho_r = reference.at(pos[f]).0;
+                        sum += shepard[s] * rho_r * gravity.dot(domain.delta(pos[i], pos[f]));
+                    }
+                    *h -= sum;
+                }
+            });
     }
 
     /// The non-pressure accelerations at the current state into `p.acc` (step 1 of the
     /// module documentation), from which [`Solver::cfl`] sizes the step.
     pub fn prepare(&self, p: &mut Particles<D>) {
         viscosity::non_pressure(&self.lists, p, &self.setup);
+        if self.reference.is_active() {
+            let (reference, rest) = (&self.reference, &self.setup.rest_density);
+            let (pos, kind) = (&p.pos[..], &p.kind[..]);
+            p.acc
+                .par_iter_mut()
+                .enumerate()
+                .with_min_len(MIN_CHUNK)
+                .for_each(|(i, a)| {
+                    if kind[i].is_fluid() {
+                        *a += reference.buoyancy(pos[i], rest[kind[i].index()]);
+                    }
+                });
+        }
     }
 
     /// Advances one step of size `dt` after [`Solver::prepare`] (see the module
@@ -484,7 +562,14 @@ impl<const D: usize> Solver<D> {
             }
         }
         let params = self.params;
+        // The density solve works on `p' = p - p_h` (zero floors without the reference).
+        for (q, f) in p.p.iter_mut().zip(&self.floor) {
+            *q += *f;
+        }
         let (iterations, error) = self.solve(p, dt, pressure::Mode::Density);
+        for (q, f) in p.p.iter_mut().zip(&self.floor) {
+            *q -= *f;
+        }
         stats.density_iterations = iterations;
         stats.density_error = error;
         self.count_miss(0, error > params.density_tolerance);
@@ -556,6 +641,10 @@ impl<const D: usize> Solver<D> {
         } = p;
         let mut solve = pressure::Solve {
             lists: &self.lists,
+            floor: match mode {
+                pressure::Mode::Density => &self.floor,
+                pressure::Mode::Divergence => &[],
+            },
             dp: &mut self.dp,
             wall_dp: &mut self.wall_dp,
             err: &mut self.err,

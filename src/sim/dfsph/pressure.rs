@@ -22,6 +22,9 @@ pub(super) enum Mode {
 /// One solve's view of the lists and its work buffers.
 pub(super) struct Solve<'a, const D: usize> {
     pub lists: &'a Lists<D>,
+    /// The lowest pressure of each particle, `-p_h` under the hydrostatic reference of the
+    /// density solve ([`super::reference`]); empty for zero.
+    pub floor: &'a [f64],
     /// Pressure change of each particle (Pa).
     pub dp: &'a mut [f64],
     /// The extrapolated wall changes, before they are moved into `dp`.
@@ -65,6 +68,8 @@ impl<const D: usize> Solve<'_, D> {
             return;
         }
         let lists = self.lists;
+        let floors = self.floor;
+        let floor = |i: usize| floors.get(i).copied().unwrap_or(0.0);
         self.wall_dp
             .par_iter_mut()
             .enumerate()
@@ -78,7 +83,7 @@ impl<const D: usize> Solve<'_, D> {
                 for s in lists.range(b) {
                     p += lists.shepard[s] * pres[lists.nbr[s] as usize];
                 }
-                *out = p.max(0.0) - pres[b];
+                *out = p.max(floor(b)) - pres[b];
             });
     }
 
@@ -124,6 +129,7 @@ impl<const D: usize> Solve<'_, D> {
         let scale = lists.omega / (dt * dt);
         let wall_dp: &[f64] = self.wall_dp;
         let weight = self.weight;
+        let floors = self.floor;
         self.dp
             .par_iter_mut()
             .zip(self.err.par_iter_mut())
@@ -160,15 +166,16 @@ impl<const D: usize> Solve<'_, D> {
                 // pressure to give up (the part of it that its pressure can undo): the error of
                 // the complementarity `p >= 0, e >= 0, p e = 0`.
                 let step = site.alpha * scale;
+                let floor = floors.get(i).copied().unwrap_or(0.0);
                 *err = if e >= 0.0 {
                     e
                 } else if step > 0.0 {
-                    (-e).min(*pi / step)
+                    (-e).min((*pi - floor) / step)
                 } else {
                     0.0
                 };
                 let jacobi = *pi + step * e;
-                let next = (weight * (jacobi - *prev) + *prev).max(0.0);
+                let next = (weight * (jacobi - *prev) + *prev).max(floor);
                 *prev = *pi;
                 *dp = next - *pi;
                 *pi = next;
