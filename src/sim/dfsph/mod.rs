@@ -379,6 +379,13 @@ pub struct Solver<const D: usize> {
     previous: Vec<f64>,
     /// Work vectors of the implicit viscosity.
     cg: viscosity::Work<D>,
+    /// The fluid fills its container (no free surface at the start). Its solves then take
+    /// their fewest iterations as plain Jacobi before the Chebyshev acceleration: with no
+    /// surface to damp them, the error modes that a two-iteration Chebyshev polynomial
+    /// leaves (`|P(μ)|` near 1 at `μ` near 0) otherwise grow from round-off by about 1.3x a
+    /// step (a closed box at rest, spacing 0.025, `spectral_radius` 0.99: 2e-7 m/s at 0.08 s,
+    /// 7e-3 m/s at 0.24 s).
+    filled: bool,
     /// The hydrostatic reference (inactive without `hydrostatic_reference`).
     reference: reference::Reference<D>,
     /// `-p_h` at each particle's position of the last build (0 without the reference): the
@@ -406,6 +413,7 @@ impl<const D: usize> Solver<D> {
             err: Vec::new(),
             previous: Vec::new(),
             cg: viscosity::Work::default(),
+            filled: false,
             reference: reference::Reference::default(),
             floor: Vec::new(),
             fluid: 0,
@@ -437,6 +445,7 @@ impl<const D: usize> Solver<D> {
         // at a lid.
         let filled =
             (0..p.len()).all(|i| !p.kind[i].is_fluid() || self.lists.sites[i].c >= FILLED - 1.0);
+        self.filled = filled;
         if self.params.hydrostatic_reference {
             let s = &self.setup;
             self.reference =
@@ -664,8 +673,12 @@ impl<const D: usize> Solver<D> {
         let mut error = solve.residual(pres, vel, kind);
         let mut iterations = 0;
         let rho2 = self.params.spectral_radius.powi(2);
+        // In a filled container the first iterations are plain Jacobi (see `filled`).
+        let plain = if self.filled { min_iterations } else { 0 };
         while (error > tolerance || iterations < min_iterations) && iterations < max_iterations {
-            solve.weight = if iterations == 0 {
+            solve.weight = if iterations < plain {
+                1.0
+            } else if iterations == plain {
                 2.0 / (2.0 - rho2)
             } else {
                 4.0 / (4.0 - rho2 * solve.weight)
