@@ -5,7 +5,6 @@ use super::{distribution, positive, Built, Context, Distribution, Fill, Probe, S
 use crate::physics::Physics;
 use crate::scene::Scales;
 use crate::sim::domain::{Domain, Walls};
-use crate::sim::method::{Integrator, Method};
 use crate::sim::particles::{Kind, Particles};
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
@@ -106,22 +105,6 @@ impl SceneKind for TaylorGreen {
                  ({:.4} m) along each periodic axis: refine the spacing or shrink h",
                 3.0 * support
             ));
-        }
-        Ok(())
-    }
-
-    /// DFSPH is refused: its pressures never pull (`p >= 0`, see `src/sim/dfsph`), and a
-    /// doubly periodic fluid, with neither walls nor a free surface, needs pressures below
-    /// the mean where the flow diverges.
-    fn check_method(&self, method: &Method) -> Result<(), String> {
-        if method.integrator == Integrator::Dfsph {
-            return Err(
-                "method.integrator = \"dfsph\" is not supported with scene.kind = \
-                 \"taylor_green\": the solver's pressures never pull, and the doubly periodic \
-                 vortex has neither walls nor a free surface to set its pressure level (use \
-                 an explicit integrator)"
-                    .into(),
-            );
         }
         Ok(())
     }

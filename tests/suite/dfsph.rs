@@ -270,15 +270,6 @@ fn a_stably_stratified_pair_of_fluids_stays_at_rest_and_keeps_each_fluids_volume
 }
 
 #[test]
-fn a_doubly_periodic_vortex_is_refused_with_the_reason() {
-    let dir = crate::harness::scratch("dfsph-taylor-green");
-    let text = "name = \"tg\"\n[scene]\nkind = \"taylor_green\"\nspacing = 0.05\n\
-                [physics]\ngravity = [0.0, 0.0]\nviscosity = 0.1\n[run]\nend_time = 0.1\n\
-                [method]\nintegrator = \"dfsph\"\nh_factor = 1.0\n";
-    crate::harness::assert_refused(&dir, text, "neither walls nor a free surface", "tg");
-}
-
-#[test]
 fn the_seeded_modes_amplitude_is_the_cosine_moment_of_the_light_fluids_volume() {
     // `interface_mode` at t = 0 against the same moment counted by hand (a short script over
     // the lattice sites (c + 1/2) dx below the seeded interface): the box of

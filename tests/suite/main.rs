@@ -10,6 +10,7 @@ mod definitions;
 mod degenerate;
 mod determinism;
 mod dfsph;
+mod dfsph_viscosity;
 mod downbuilding;
 mod experiments;
 mod harness;

@@ -309,6 +309,23 @@ fn still_water<const D: usize>(p: &mut Particles<D>, setup: &Setup<D>) {
     }
 }
 
+/// The background pressure of a fluid that fills its container (no free surface sets its
+/// pressure level, and the pressures never pull), `ρ0 (|g| r + |v|²_max)` with `ρ0` the
+/// largest rest density, `r` the kernel support and `v` the initial velocities: the first
+/// term so that no wall pushes with less than the fluid's pressure at a lid; the second so
+/// that the flow's dynamic pressure, which by Bernoulli varies by about `ρ0 |v|²/2` about
+/// its mean (Taylor & Green's by exactly that), can fall below the mean where the flow
+/// needs it without meeting the bound `p >= 0`. A uniform pressure exerts no force on a
+/// lattice, and the solves keep the level they start from.
+fn background_pressure<const D: usize>(p: &Particles<D>, setup: &Setup<D>, support: f64) -> f64 {
+    let rho = setup.rest_density.iter().cloned().fold(0.0, f64::max);
+    let v2 = (0..p.len())
+        .filter(|&i| p.kind[i].is_fluid())
+        .map(|i| p.vel[i].norm2())
+        .fold(0.0, f64::max);
+    rho * (setup.gravity.norm() * support + v2)
+}
+
 /// Cost and convergence of the last step's solves.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Stats {
@@ -370,6 +387,10 @@ pub struct Solver<const D: usize> {
     /// Work vectors of the implicit viscosity.
     cg: viscosity::Work<D>,
     fluid: usize,
+    /// The fluid fills its container (no free surface; see [`Solver::start`]).
+    filled: bool,
+    /// The mean pressure of the fluid at the start (Pa), held in a filled container.
+    level: f64,
     /// Statistics of the last step.
     pub stats: Stats,
     failed: Option<NotConverged>,
@@ -392,6 +413,8 @@ impl<const D: usize> Solver<D> {
             previous: Vec::new(),
             cg: viscosity::Work::default(),
             fluid: 0,
+            filled: false,
+            level: 0.0,
             stats: Stats::default(),
             failed: None,
             misses: [0; 2],
@@ -415,19 +438,27 @@ impl<const D: usize> Solver<D> {
         self.lists.start(&k, p, grid, self.setup.spacing);
         self.build(&k, p, grid);
         // A fluid that fills its container (no particle at a free surface) starts with a
-        // background pressure, so that no wall pushes with less than the fluid's pressure
-        // at a lid.
-        let filled =
+        // background pressure ([`background_pressure`]).
+        self.filled =
             (0..p.len()).all(|i| !p.kind[i].is_fluid() || self.lists.sites[i].c >= FILLED - 1.0);
-        if filled {
-            let rho = self.setup.rest_density.iter().cloned().fold(0.0, f64::max);
-            let background = rho * self.setup.gravity.norm() * k.support();
+        if self.filled {
+            let background = background_pressure(p, &self.setup, k.support());
             for i in 0..p.len() {
                 if p.kind[i].is_fluid() {
                     p.p[i] += background;
                 }
             }
+            self.level = self.mean_fluid_pressure(p);
         }
+    }
+
+    /// Mean pressure over the fluid particles, summed in index order.
+    fn mean_fluid_pressure(&self, p: &Particles<D>) -> f64 {
+        let total: f64 = (0..p.len())
+            .filter(|&i| p.kind[i].is_fluid())
+            .map(|i| p.p[i])
+            .sum();
+        total / self.fluid.max(1) as f64
     }
 
     /// Mean number of neighbours (walls included, self excluded) of the fluid particles.
@@ -508,6 +539,20 @@ impl<const D: usize> Solver<D> {
             *q += *d;
             *d = 0.0;
         }
+        // In a filled container a uniform pressure moves nothing and no surface fixes the
+        // level, so the solves' pressures (the divergence-free solve's are never below zero)
+        // would raise it step after step, and with it the force of the symmetric form on a
+        // disordered arrangement, `2 p̄ Σ_j V_j ∇W_ij`; the level is held at the start's
+        // (measured on the Taylor-Green vortex: without it the error grew with the number
+        // of steps, 56 % after 256 steps at 80 per period).
+        if self.filled {
+            let shift = self.level - self.mean_fluid_pressure(p);
+            for (q, k) in p.p.iter_mut().zip(&p.kind) {
+                if k.is_fluid() {
+                    *q = (*q + shift).max(0.0);
+                }
+            }
+        }
         self.count_miss(1, error > params.divergence_tolerance);
         if self.misses[1] > params.max_unconverged_steps {
             self.fail("divergence", iterations, error, params.divergence_tolerance);
@@ -548,6 +593,21 @@ impl<const D: usize> Solver<D> {
             ),
         };
         let warm = if self.params.warm_start { 1.0 } else { 0.0 };
+        // In a filled container the density constraint is on the fluid's mean number
+        // density: no pressure changes the volume of a fluid that fills its container, and a
+        // disordered arrangement's mean `Σ_j V_j W_ij` differs from the lattice's by more
+        // than the tolerance (measured on the Taylor-Green vortex: a solve against 1 raises
+        // the pressure everywhere at its iteration cap, step after step).
+        let offset = if self.filled && mode == pressure::Mode::Density {
+            let sites = &self.lists.sites;
+            let total: f64 = (0..p.len())
+                .filter(|&i| p.kind[i].is_fluid())
+                .map(|i| sites[i].c)
+                .sum();
+            total / self.fluid.max(1) as f64
+        } else {
+            0.0
+        };
         let Particles {
             vel,
             kind,
@@ -564,6 +624,7 @@ impl<const D: usize> Solver<D> {
             dt,
             mode,
             fluid: self.fluid,
+            offset,
         };
         let pres: &mut [f64] = match mode {
             pressure::Mode::Density => fluid_pressure,

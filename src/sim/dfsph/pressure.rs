@@ -36,6 +36,9 @@ pub(super) struct Solve<'a, const D: usize> {
     pub mode: Mode,
     /// Number of fluid particles.
     pub fluid: usize,
+    /// Subtracted from every constraint `C_i` of the density solve: the fluid's mean
+    /// `C` when it fills its container, else 0.
+    pub offset: f64,
 }
 
 impl<const D: usize> Solve<'_, D> {
@@ -123,7 +126,7 @@ impl<const D: usize> Solve<'_, D> {
         let (dt, mode) = (self.dt, self.mode);
         let scale = lists.omega / (dt * dt);
         let wall_dp: &[f64] = self.wall_dp;
-        let weight = self.weight;
+        let (weight, offset) = (self.weight, self.offset);
         self.dp
             .par_iter_mut()
             .zip(self.err.par_iter_mut())
@@ -153,7 +156,7 @@ impl<const D: usize> Solve<'_, D> {
                     rate += vi.dot(g);
                 }
                 let e = match mode {
-                    Mode::Density => site.c + dt * rate,
+                    Mode::Density => site.c - offset + dt * rate,
                     Mode::Divergence => dt * rate,
                 };
                 // A compression is an error; so is an expansion while the particle has a
