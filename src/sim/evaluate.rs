@@ -17,7 +17,7 @@ use super::forces::viscosity::{Inviscid, ViscosityVisitor, ViscousForce};
 use super::forces::{Fields, Pair, Resolve};
 use super::kernel::Kernel;
 use super::method::Method;
-use super::neighbours::{CellGrid, NeighbourList};
+use super::neighbours::{CellGrid, NeighbourList, WallLists};
 use super::particles::Particles;
 use super::step::Params;
 use super::vector::Vector;
@@ -215,7 +215,13 @@ where
     V: ViscousForce<D>,
 {
     fn evaluate(&self, particles: &mut Particles<D>, work: &mut Work<D>, par: &Params<D>) {
-        work.list.update(&mut work.grid, particles);
+        // Only dynamic boundary particles read their wall neighbours.
+        let walls = if self.dynamic_walls {
+            WallLists::All
+        } else {
+            WallLists::FluidOnly
+        };
+        work.list.update(&mut work.grid, particles, walls);
         let k = &self.kernel;
         let list = &work.list;
         let Particles {

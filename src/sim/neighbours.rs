@@ -9,7 +9,7 @@
 //! built per particle and a warm sort allocates nothing.
 
 use super::domain::Domain;
-use super::particles::{Particles, PermuteSpare};
+use super::particles::{Kind, Particles, PermuteSpare};
 use super::vector::Vector;
 use rayon::prelude::*;
 
@@ -331,6 +331,18 @@ pub struct NeighbourList<const D: usize> {
     builds: u64,
 }
 
+/// Which candidates a wall particle's list holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WallLists {
+    /// Every particle within the radius plus the skin, as for fluid particles.
+    All,
+    /// Fluid particles only: for wall methods that read no wall-wall pair (Adami et al.
+    /// 2012 sums over a wall's fluid neighbours; Lennard-Jones walls read no wall list).
+    /// A wall list keeps its fluid candidates in the grid's order, so every sum over it is
+    /// the sum over the full list with the wall terms left out, bit for bit.
+    FluidOnly,
+}
+
 /// Bits of a segment's first index that hold the image code (3^3 = 27 images fit in 5 bits).
 const CODE_BITS: u32 = 5;
 const INDEX_MASK: u32 = (1 << (32 - CODE_BITS)) - 1;
@@ -387,10 +399,16 @@ impl<const D: usize> NeighbourList<D> {
     }
 
     /// Rebuilds the lists when they are stale: sorts the particles by cell and records, for
-    /// each, the particles within the radius plus the skin. Returns true when it rebuilt.
+    /// each, the particles within the radius plus the skin (for a wall particle, only the
+    /// fluid ones when `walls` is [`WallLists::FluidOnly`]). Returns true when it rebuilt.
     /// The word buffer grows to 1/64 over what a build needs, so that small growths reuse
     /// it; it never shrinks (a warm step allocates nothing).
-    pub fn update(&mut self, grid: &mut CellGrid<D>, particles: &mut Particles<D>) -> bool {
+    pub fn update(
+        &mut self,
+        grid: &mut CellGrid<D>,
+        particles: &mut Particles<D>,
+        walls: WallLists,
+    ) -> bool {
         if !self.stale(&particles.pos) {
             return false;
         }
@@ -398,6 +416,7 @@ impl<const D: usize> NeighbourList<D> {
         // spare.
         grid.sort_lending(particles, &mut self.built_at);
         let pos = &particles.pos[..];
+        let kind = (walls == WallLists::FluidOnly).then_some(&particles.kind[..]);
         let n = pos.len();
         assert!(
             n <= INDEX_MASK as usize,
@@ -410,7 +429,7 @@ impl<const D: usize> NeighbourList<D> {
             .par_iter_mut()
             .enumerate()
             .with_min_len(super::MIN_CHUNK)
-            .for_each(|(i, c)| *c = encode(grid, pos, i, |_, _| {}) as u32);
+            .for_each(|(i, c)| *c = encode(grid, pos, kind, i, |_, _| {}) as u32);
         let mut total = 0u64;
         for c in &mut self.start[1..] {
             total += u64::from(*c);
@@ -422,7 +441,7 @@ impl<const D: usize> NeighbourList<D> {
             self.words.reserve_exact(total + total / 64);
         }
         self.words.resize(total, 0);
-        fill(grid, pos, &self.start, 0, n, &mut self.words);
+        fill(grid, pos, kind, &self.start, 0, n, &mut self.words);
         self.built_at.clear();
         self.built_at.extend_from_slice(pos);
         self.builds += 1;
@@ -474,20 +493,26 @@ impl<const D: usize> NeighbourList<D> {
 }
 
 /// Encodes particle `i`'s list (the grid's candidates within its radius, in its order) as
-/// segments, handing each word to `put(position, word)`; returns the number of words.
+/// segments, handing each word to `put(position, word)`; returns the number of words. With
+/// `fluid_only` the kinds, a wall particle's list keeps only its fluid candidates.
 #[inline(always)]
 fn encode<const D: usize>(
     grid: &CellGrid<D>,
     pos: &[Vector<D>],
+    fluid_only: Option<&[Kind]>,
     i: usize,
     mut put: impl FnMut(usize, u16),
 ) -> usize {
+    let skip_walls = fluid_only.filter(|kind| !kind[i].is_fluid());
     let max = u16::MAX as usize;
     let mut k = 0usize;
     // The open segment: its header's position, first index, image code and entry count.
     let mut open: Option<(usize, usize, usize, usize)> = None;
     let mut last = 0usize;
     grid.for_each_around(pos, pos[i], grid.keys[i] as usize, &mut |j, _, _, code| {
+        if skip_walls.is_some_and(|kind| !kind[j].is_fluid()) {
+            return;
+        }
         let fits = matches!(open, Some((_, j0, c, count))
             if c == code && j > last && j - j0 <= max && count < max);
         if !fits {
@@ -518,6 +543,7 @@ fn encode<const D: usize>(
 fn fill<const D: usize>(
     grid: &CellGrid<D>,
     pos: &[Vector<D>],
+    kind: Option<&[Kind]>,
     start: &[u32],
     lo: usize,
     hi: usize,
@@ -527,15 +553,15 @@ fn fill<const D: usize>(
         let mid = lo + (hi - lo) / 2;
         let (left, right) = out.split_at_mut((start[mid] - start[lo]) as usize);
         rayon::join(
-            || fill(grid, pos, start, lo, mid, left),
-            || fill(grid, pos, start, mid, hi, right),
+            || fill(grid, pos, kind, start, lo, mid, left),
+            || fill(grid, pos, kind, start, mid, hi, right),
         );
         return;
     }
     for i in lo..hi {
         let a = (start[i] - start[lo]) as usize;
         let words = &mut out[a..(start[i + 1] - start[lo]) as usize];
-        encode(grid, pos, i, |k, w| words[k] = w);
+        encode(grid, pos, kind, i, |k, w| words[k] = w);
     }
 }
 

@@ -9,7 +9,7 @@
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 use sphlab::sim::domain::Domain;
-use sphlab::sim::neighbours::{all_pairs, CellGrid, NeighbourList};
+use sphlab::sim::neighbours::{all_pairs, CellGrid, NeighbourList, WallLists};
 use sphlab::sim::particles::{Kind, Particles};
 use sphlab::sim::vector::Vector;
 
@@ -277,24 +277,31 @@ fn cell_grid_sort_is_stable_and_repeatable() {
 /// Builds Verlet lists with skin `skin` on the points `pts`, moves every particle by a random
 /// displacement of up to 0.49 skins (wrapped into the domain), and checks the lists against
 /// the oracle at the moved positions; then moves one particle by 0.51 skins and checks that
-/// the lists are stale.
+/// the lists are stale. With [`WallLists::FluidOnly`] every third particle is a wall, and a
+/// wall's list must hold exactly its fluid neighbours (a fluid particle's, all of them).
 fn check_lists<const D: usize>(
     domain: &Domain<D>,
     radius: f64,
     skin: f64,
     pts: &[Vector<D>],
     seed: u64,
+    walls: WallLists,
     label: &str,
 ) {
     let mut rng = Pcg64::seed_from_u64(seed);
     let mut particles = Particles::<D>::default();
-    for &x in pts {
-        particles.push(domain.wrap(x), 1.0, 1.0, Kind::fluid(0));
+    for (n, &x) in pts.iter().enumerate() {
+        let kind = if walls == WallLists::FluidOnly && n % 3 == 0 {
+            Kind::BOUNDARY
+        } else {
+            Kind::fluid(0)
+        };
+        particles.push(domain.wrap(x), 1.0, 1.0, kind);
     }
     let mut grid = CellGrid::new(domain, radius + skin);
     let mut lists = NeighbourList::new(&grid, radius, skin);
     assert!(
-        lists.update(&mut grid, &mut particles),
+        lists.update(&mut grid, &mut particles, walls),
         "{label}: first update builds"
     );
     let built = particles.pos.clone();
@@ -304,12 +311,16 @@ fn check_lists<const D: usize>(
         *x = domain.wrap(*x + dir * (len / dir.norm().max(1e-12)));
     }
     assert!(
-        !lists.update(&mut grid, &mut particles),
+        !lists.update(&mut grid, &mut particles, walls),
         "{label}: moves under half the skin keep the lists"
     );
     let moved: Vec<Vector<D>> = particles.pos.clone();
-    let oracle = all_pairs(&moved, domain, radius);
-    for (i, want) in oracle.iter().enumerate() {
+    let mut oracle = all_pairs(&moved, domain, radius);
+    let kind = &particles.kind;
+    for (i, want) in oracle.iter_mut().enumerate() {
+        if walls == WallLists::FluidOnly && !kind[i].is_fluid() {
+            want.retain(|&j| kind[j].is_fluid());
+        }
         let mut found = Vec::new();
         lists.for_each_neighbour(&particles.pos, i, |j, rij, r2| {
             let exact = domain.delta(moved[i], moved[j]);
@@ -324,7 +335,7 @@ fn check_lists<const D: usize>(
             found.push(j);
         });
         found.sort_unstable();
-        assert_eq!(&found, want, "{label}: particle {i} at {:?}", moved[i]);
+        assert_eq!(&found, &*want, "{label}: particle {i} at {:?}", moved[i]);
     }
     particles.pos[0] = domain.wrap(built[0] + Vector::axis(D - 1, 0.51 * skin));
     assert!(
@@ -339,16 +350,20 @@ fn verlet_lists_match_all_pairs_after_moves_within_half_the_skin() {
         let domain = domain_2d(periodic);
         for seed in 0..3 {
             let pts = cloud(&domain, 0.2, 400, 100 + seed);
-            let label = format!("2-D lists periodic {periodic:?} seed {seed}");
-            check_lists(&domain, 0.2, 0.04, &pts, seed, &label);
+            for walls in [WallLists::All, WallLists::FluidOnly] {
+                let label = format!("2-D lists periodic {periodic:?} seed {seed} {walls:?}");
+                check_lists(&domain, 0.2, 0.04, &pts, seed, walls, &label);
+            }
         }
     }
     for periodic in PERIODIC_3D {
         let domain = domain_3d(periodic);
         for seed in 0..2 {
             let pts = cloud(&domain, 0.11, 500, 200 + seed);
-            let label = format!("3-D lists periodic {periodic:?} seed {seed}");
-            check_lists(&domain, 0.11, 0.02, &pts, seed, &label);
+            for walls in [WallLists::All, WallLists::FluidOnly] {
+                let label = format!("3-D lists periodic {periodic:?} seed {seed} {walls:?}");
+                check_lists(&domain, 0.11, 0.02, &pts, seed, walls, &label);
+            }
         }
     }
 }
