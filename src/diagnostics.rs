@@ -89,6 +89,8 @@ pub struct Diagnostics {
     pub surface_height: Option<f64>,
     /// Relative L2 error of the velocity against the analytical Taylor-Green field.
     pub velocity_l2_error: Option<f64>,
+    /// Surge front per lattice plane across the breadth, the median over the planes (m).
+    pub front_median: Option<f64>,
 }
 
 impl Diagnostics {
@@ -351,7 +353,47 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
          linear theory's amplitude is compared with no tip noise",
         |d| d.interface_mode,
     ),
+    number(
+        "front_median",
+        "m",
+        "dam_break: the median over the breadth's lattice planes (`z` rounded to whole \
+         spacings from the lowest fluid `z`) of each plane's largest `x` of the fluid inside \
+         the tank: the surge's leading edge along the tank, which one particle of one plane \
+         does not lead; in 2-D (one plane) the `front`",
+        |d| d.front_median,
+    ),
 ];
+
+/// The median over the lattice planes across the breadth (axis 2; plane `round((z - z_min)
+/// / dx)`, `z_min` the lowest fluid `z`) of each plane's largest `x` of the fluid inside the
+/// tank; the mean of the two middle planes' for an even count. Zero without fluid.
+fn median_plane_front<const D: usize>(sim: &Simulation<D>, dx: f64) -> f64 {
+    let p = &sim.particles;
+    let inside = |i: usize| p.kind[i].is_fluid() && sim.monitor.inside(p.pos[i]);
+    let z_min = (0..p.len())
+        .filter(|&i| inside(i))
+        .map(|i| p.pos[i][D - 1])
+        .fold(f64::INFINITY, f64::min);
+    if !z_min.is_finite() {
+        return 0.0;
+    }
+    let mut fronts: Vec<f64> = Vec::new();
+    for i in (0..p.len()).filter(|&i| inside(i)) {
+        let plane = ((p.pos[i][D - 1] - z_min) / dx).round() as usize;
+        if fronts.len() <= plane {
+            fronts.resize(plane + 1, f64::NEG_INFINITY);
+        }
+        fronts[plane] = fronts[plane].max(p.pos[i][0]);
+    }
+    fronts.retain(|x| x.is_finite());
+    fronts.sort_by(f64::total_cmp);
+    let n = fronts.len();
+    if n % 2 == 1 {
+        fronts[n / 2]
+    } else {
+        0.5 * (fronts[n / 2 - 1] + fronts[n / 2])
+    }
+}
 
 /// Measures the state of `sim`.
 pub fn measure<const D: usize>(sim: &Simulation<D>, probe: &Probe) -> Diagnostics {
@@ -436,6 +478,11 @@ pub fn measure<const D: usize>(sim: &Simulation<D>, probe: &Probe) -> Diagnostic
             }
             d.front = Some(front);
             d.column_height = Some(column);
+            d.front_median = Some(if D == 3 {
+                median_plane_front(sim, dx)
+            } else {
+                front
+            });
         }
         Probe::TaylorGreen { length, velocity } => {
             let nu = sim.params.viscosity[0];

@@ -101,6 +101,7 @@ pub struct Metrics {
     pub growth_rate: Option<f64>,
     pub front_speed_error: Option<f64>,
     pub velocity_l2_error: Option<f64>,
+    pub front_median_rms_error: Option<f64>,
 }
 
 /// One row of `validation.csv`.
@@ -297,6 +298,13 @@ pub const COLUMNS: &[Column<Row>] = &[
         "taylor_green: the `velocity_l2_error` diagnostic at the end of the run, the \
          velocity's relative L2 error against the analytical decaying field",
         |r| r.metrics.velocity_l2_error,
+    ),
+    number(
+        "front_median_rms_error",
+        "relative",
+        "dam_break: `front_rms_error` of the `front_median` diagnostic, the median over the \
+         breadth's lattice planes of each plane's front (in 2-D the same as `front_rms_error`)",
+        |r| r.metrics.front_median_rms_error,
     ),
 ];
 
@@ -573,6 +581,11 @@ pub fn evaluate(
             m.front_rms_error = compare("front_martin_moyce", &z, &mm, (3.0, 0.0), &mut points);
             m.koshizuka_front_rms_error =
                 compare("front_koshizuka_oka", &z, &ko, (3.0, 0.0), &mut points);
+            let z_median: Vec<(f64, f64)> = series
+                .pairs("front_median")
+                .map(|(t, x)| (t * front_scale, x / a))
+                .collect();
+            m.front_median_rms_error = rms_relative_error(&z_median, &mm, 3.0, 0.0);
             m.residual_height_rms_error = compare(
                 "residual_height_martin_moyce",
                 &h,
