@@ -11,6 +11,7 @@ mod degenerate;
 mod determinism;
 mod dfsph;
 mod dfsph_layers;
+mod dfsph_viscosity;
 mod downbuilding;
 mod experiments;
 mod harness;
