@@ -159,11 +159,16 @@ fn each_note_names_its_key_and_alternative() {
             .any(|n| n.excess == Excess::Less && n.key == "method.time_step.fixed.dt"),
         "{notes:?}"
     );
-    // The Taylor-Green case: Re = U L / nu = 1 x 1 / 0.1, Ma = U / (10 U), no note.
+    // The Taylor-Green case: Re = U L / nu = 1 x 1 / 0.1, Ma = U / (10 U) (none for the
+    // incompressible DFSPH variants), no note.
     let tg = std::fs::read_to_string(shipped("validation/taylor_green.toml")).expect("tg");
     for (id, r) in regimes(&tg) {
         assert!((r.reynolds.expect("viscous") - 10.0).abs() < 1e-12, "{id}");
-        assert!((r.mach.expect("a sound speed") - 0.1).abs() < 1e-12, "{id}");
+        if id.contains("dfsph") {
+            assert_eq!(r.mach, None, "{id}: incompressible");
+        } else {
+            assert!((r.mach.expect("a sound speed") - 0.1).abs() < 1e-12, "{id}");
+        }
         assert_eq!(r.froude, None, "{id}: no gravity");
         assert!(r.notes.is_empty(), "{id}: {:?}", r.notes);
     }
