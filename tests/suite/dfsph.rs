@@ -93,24 +93,8 @@ fn an_incompressible_column_holds_its_volume() {
 
 /// Bits of every particle's position, velocity and pressure after `steps` steps.
 fn state(threads: usize, steps: usize) -> Vec<(u32, [u64; 5])> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool");
-    pool.install(|| {
-        let mut s = setup("kind = \"dam_break\"\nspacing = 0.02", DFSPH_DAM_BREAK);
-        assert!(s.n_fluid > 1000, "enough particles to split the passes");
-        for _ in 0..steps {
-            s.sim.advance().expect("stable");
-        }
-        let p = &s.sim.particles;
-        (0..p.len())
-            .map(|i| {
-                let (x, v) = (p.pos[i].0, p.vel[i].0);
-                let b = [x[0], x[1], v[0], v[1], p.p[i]].map(f64::to_bits);
-                (p.id[i], b)
-            })
-            .collect()
+    crate::harness::bits_after(threads, steps, true, || {
+        setup("kind = \"dam_break\"\nspacing = 0.02", DFSPH_DAM_BREAK)
     })
 }
 

@@ -168,25 +168,8 @@ fn explicit_and_implicit_viscosity_agree_at_equal_steps() {
 }
 
 /// Bits of every particle's position and velocity after `steps` implicit steps.
-fn implicit_state(threads: usize, steps: usize) -> Vec<(u32, [u64; 4])> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool");
-    pool.install(|| {
-        let mut s = vortex(0.025, IMPLICIT);
-        assert!(s.n_fluid > 1000, "enough particles to split the passes");
-        for _ in 0..steps {
-            s.sim.advance().expect("stable");
-        }
-        let p = &s.sim.particles;
-        (0..p.len())
-            .map(|i| {
-                let (x, v) = (p.pos[i].0, p.vel[i].0);
-                (p.id[i], [x[0], x[1], v[0], v[1]].map(f64::to_bits))
-            })
-            .collect()
-    })
+fn implicit_state(threads: usize, steps: usize) -> Vec<(u32, [u64; 5])> {
+    crate::harness::bits_after(threads, steps, false, || vortex(0.025, IMPLICIT))
 }
 
 #[test]

@@ -238,6 +238,35 @@ pub fn run_to<const D: usize>(
     }
 }
 
+/// Bits of every 2-D particle's position and velocity (and, with `pressure`, its pressure;
+/// else 0) by id, after `steps` steps of the set-up `make` builds, on a pool of `threads`.
+pub fn bits_after(
+    threads: usize,
+    steps: usize,
+    pressure: bool,
+    make: impl FnOnce() -> sphlab::setup::Setup<2> + Send,
+) -> Vec<(u32, [u64; 5])> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool");
+    pool.install(|| {
+        let mut s = make();
+        assert!(s.n_fluid > 1000, "enough particles to split the passes");
+        for _ in 0..steps {
+            s.sim.advance().expect("stable");
+        }
+        let p = &s.sim.particles;
+        (0..p.len())
+            .map(|i| {
+                let (x, v) = (p.pos[i].0, p.vel[i].0);
+                let q = if pressure { p.p[i] } else { 0.0 };
+                (p.id[i], [x[0], x[1], v[0], v[1], q].map(f64::to_bits))
+            })
+            .collect()
+    })
+}
+
 /// Runs a tank of fluid `depth` m deep to `end` s and asserts that it stays at rest: vrms
 /// below 2 % of `sqrt(g H)` at every step, and the bottom pressure error, averaged over the
 /// last third of the steps, below `bottom_bound`.
