@@ -605,13 +605,18 @@ impl<const D: usize> Solver<D> {
             }
         }
         let params = self.params;
-        // The density solve works on `p' = p - p_h` (zero floors without the reference).
-        for (q, f) in p.p.iter_mut().zip(&self.floor) {
-            *q += *f;
+        // With the hydrostatic reference the density solve works on `p' = p - p_h`.
+        let reference = self.reference.is_active();
+        if reference {
+            for (q, f) in p.p.iter_mut().zip(&self.floor) {
+                *q += *f;
+            }
         }
         let (iterations, error) = self.solve(p, dt, pressure::Mode::Density);
-        for (q, f) in p.p.iter_mut().zip(&self.floor) {
-            *q -= *f;
+        if reference {
+            for (q, f) in p.p.iter_mut().zip(&self.floor) {
+                *q -= *f;
+            }
         }
         stats.density_iterations = iterations;
         stats.density_error = error;
