@@ -34,3 +34,4 @@ mod sweeps;
 mod three_d;
 mod validation;
 mod validation_charts;
+mod viscosity;

@@ -256,7 +256,9 @@ fn every_3d_kind_runs_with_the_modern_method() {
     }
 }
 
-/// The wcsph variant of validation/dam_break_3d.toml (and of the 2-D case).
+/// The wcsph variant of validation/dam_break.toml (2-D); validation/dam_break_3d.toml's takes
+/// `alpha = 0.0125`, the same fluid in 3-D (tests/suite/viscosity.rs). The slab test below
+/// compares 2-D and 3-D at one and the same method.
 const WCSPH: &str = "kernel = \"wendland_c2\"\nh_factor = 1.3\ndensity = \"continuity\"\n\
                      density_diffusion = { molteni_colagrossi2009 = { delta = 0.1 } }\n\
                      eos = { tait = { gamma = 7 } }\npressure = \"monaghan1992\"\n\
