@@ -91,6 +91,10 @@ pub struct Diagnostics {
     pub velocity_l2_error: Option<f64>,
     /// Surge front per lattice plane across the breadth, the median over the planes (m).
     pub front_median: Option<f64>,
+    /// Top of the light fluid on the bubble's axis, where its colour field is one half (m).
+    pub bubble_axis: Option<f64>,
+    /// Bottom of the heavy fluid on the spike's axis, where its colour field is one half (m).
+    pub spike_axis: Option<f64>,
 }
 
 impl Diagnostics {
@@ -362,6 +366,28 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
          does not lead; in 2-D (one plane) the `front`",
         |d| d.front_median,
     ),
+    number(
+        "bubble_axis",
+        "m",
+        "rayleigh_taylor, layered, van_keken (a seeded mode): on the bubble's axis, the \
+         vertical line through the mode's crest `x = 0` (at `z = 0` in 3-D), the highest \
+         height where the heavy fluid's colour field `c(y) = Σ_j V_j c_j w_j / Σ_j V_j w_j` \
+         is one half, `c_j` 1 for the heavy fluid and 0 for the light, `V_j = m_j/ρ0_j`, \
+         `w_j = (1 - q)^4 (1 + 4q)` (Wendland C2), `q = r_j / (2 dx)`, the top of the \
+         highest sample with `c < 1/2` (samples every `dx/4`, crossing interpolated \
+         linearly): the interface position He et al. (1999) track, the contour of the \
+         phase field's mid value on the axis, where `interface_max` is the highest light \
+         particle",
+        |d| d.bubble_axis,
+    ),
+    number(
+        "spike_axis",
+        "m",
+        "the same on the spike's axis, the line through the mode's trough `x = π/k_x`: \
+         the lowest height where the colour field is one half, the bottom of the lowest \
+         sample with `c > 1/2` (where `spike_height` is the lowest heavy particle)",
+        |d| d.spike_axis,
+    ),
 ];
 
 /// The median over the lattice planes across the breadth (axis 2; plane `round((z - z_min)
@@ -453,8 +479,13 @@ pub fn measure<const D: usize>(sim: &Simulation<D>, probe: &Probe) -> Diagnostic
             width,
             breadth,
             mode,
-            ..
-        } => interface(sim, y0, bin, [width, breadth], mode, &mut d),
+            top,
+        } => {
+            interface(sim, y0, bin, [width, breadth], mode, &mut d);
+            if mode[0] != 0.0 {
+                axes(sim, mode[0], top, &mut d);
+            }
+        }
         Probe::Surface {
             y0,
             bin,
@@ -625,6 +656,92 @@ fn interface<const D: usize>(
     if kx != 0.0 {
         d.interface_mode = Some(moment / norm);
     }
+}
+
+/// Radius of the colour field's kernel, in spacings.
+const COLOUR_RADIUS: f64 = 2.0;
+/// Samples of the colour field per spacing along an axis.
+const COLOUR_SAMPLES: f64 = 4.0;
+
+/// The heavy fluid's colour field on the vertical line through `axis` (its height
+/// ignored), sampled every `dx / COLOUR_SAMPLES` from the floor of the domain (or 0) to
+/// `top`: `(y, c)` at each sample with fluid within the kernel's radius, in order of height.
+fn colour_profile<const D: usize>(
+    sim: &Simulation<D>,
+    axis: Vector<D>,
+    top: f64,
+) -> Vec<(f64, f64)> {
+    let p = &sim.particles;
+    let dx = sim.params.spacing;
+    let (radius, step) = (COLOUR_RADIUS * dx, dx / COLOUR_SAMPLES);
+    let floor = sim.domain.lo[1].max(0.0);
+    let n = ((top - floor) / step).ceil() as usize + 1;
+    let (mut num, mut den) = (vec![0.0; n], vec![0.0; n]);
+    for i in 0..p.len() {
+        let k = p.kind[i];
+        if !k.is_fluid() {
+            continue;
+        }
+        let x = p.pos[i];
+        let mut foot = axis;
+        foot[1] = x[1];
+        let across = sim.domain.delta(x, foot).norm2();
+        if across >= radius * radius {
+            continue;
+        }
+        let reach = (radius * radius - across).sqrt();
+        let first = (((x[1] - reach - floor) / step).ceil().max(0.0)) as usize;
+        let last = ((((x[1] + reach - floor) / step).floor().max(0.0)) as usize).min(n - 1);
+        let volume = p.mass[i] / sim.params.rest_density[k.index()];
+        let colour = if k.index() == 0 { 0.0 } else { 1.0 };
+        for s in first..=last {
+            let dy = floor + s as f64 * step - x[1];
+            let q = (across + dy * dy).sqrt() / radius;
+            if q < 1.0 {
+                let w = volume * (1.0 - q).powi(4) * (1.0 + 4.0 * q);
+                num[s] += w * colour;
+                den[s] += w;
+            }
+        }
+    }
+    (0..n)
+        .filter(|&s| den[s] > 0.0)
+        .map(|s| (floor + s as f64 * step, num[s] / den[s]))
+        .collect()
+}
+
+/// The height between two samples `a`, `b` where the colour is one half (linear).
+fn half_way((ya, ca): (f64, f64), (yb, cb): (f64, f64)) -> f64 {
+    ya + (0.5 - ca) / (cb - ca) * (yb - ya)
+}
+
+/// `bubble_axis` and `spike_axis`: where the colour field is one half on the lines through
+/// the crest (`x = 0`) and the trough (`x = π/k_x`) of the seeded mode, at `z = 0` in 3-D.
+fn axes<const D: usize>(sim: &Simulation<D>, kx: f64, top: f64, d: &mut Diagnostics) {
+    let mut crest = sim.domain.lo;
+    for a in 0..D {
+        crest[a] = crest[a].max(0.0);
+    }
+    let mut trough = crest;
+    trough[0] += std::f64::consts::PI / kx;
+    let bubble = colour_profile(sim, crest, top);
+    // The highest sample of light fluid, and the crossing to the heavy sample above it.
+    d.bubble_axis = bubble
+        .iter()
+        .rposition(|&(_, c)| c < 0.5)
+        .map(|k| match bubble.get(k + 1) {
+            Some(&above) => half_way(bubble[k], above),
+            None => bubble[k].0,
+        });
+    let spike = colour_profile(sim, trough, top);
+    // The lowest sample of heavy fluid, and the crossing to the light sample below it.
+    d.spike_axis = spike
+        .iter()
+        .position(|&(_, c)| c > 0.5)
+        .map(|k| match k.checked_sub(1) {
+            Some(below) => half_way(spike[below], spike[k]),
+            None => spike[k].0,
+        });
 }
 
 fn surface<const D: usize>(sim: &Simulation<D>, bin: f64, floor: [f64; 2], d: &mut Diagnostics) {

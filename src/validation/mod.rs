@@ -190,22 +190,24 @@ pub const COLUMNS: &[Column<Row>] = &[
     number(
         "bubble_error",
         "relative",
-        "rayleigh_taylor: RMS of `(y - y_ref)/(y_ref - y0)` of the highest light particle \
-         (heights over the box height, y0 the mean interface) at He et al.'s (1999) points \
-         with `t* = t sqrt(g/W) <= 4`",
+        "rayleigh_taylor: RMS of `(y - y_ref)/(y_ref - y0)` of the top of the light fluid \
+         on the bubble's axis (`bubble_axis`, where the colour field is one half, as He et \
+         al. track the phase field's contour; heights over the box height, y0 the mean \
+         interface) at He et al.'s (1999) points with `t* = t sqrt(g/W) <= 4`",
         |r| r.metrics.bubble_error,
     ),
     number(
         "spike_error",
         "relative",
-        "rayleigh_taylor: the same of the lowest heavy particle",
+        "rayleigh_taylor: the same of the bottom of the heavy fluid on the spike's axis \
+         (`spike_axis`)",
         |r| r.metrics.spike_error,
     ),
     number(
         "growth_rate_error",
         "relative",
-        "rayleigh_taylor: the early growth rate σ fitted to `a(t) = a0 cosh(σ t)` (a = half \
-         the bubble-spike distance, until `a` first exceeds `2 a0`) against the viscous \
+        "rayleigh_taylor: the early growth rate σ fitted to `a(t) = a0 cosh(σ t)` (a = half the distance from \
+         `spike_axis` to `bubble_axis`, until `a` first exceeds `2 a0`) against the viscous \
          linear theory `σ = sqrt(A g k + ν² k⁴) - ν k²`, `k = 2π/W`, for equal kinematic \
          viscosities (after Chandrasekhar 1961); van_keken: `growth_rate` against the \
          two-layer linear theory (`analysis/van_keken_linear.py`: 0.01094019 for 1a, \
@@ -606,11 +608,11 @@ pub fn evaluate(
             let (interface, density_ratio) = (scene.interface, scene.density_ratio);
             let scale = (g / width).sqrt();
             let bubble: Vec<(f64, f64)> = series
-                .pairs("interface_max")
+                .pairs("bubble_axis")
                 .map(|(t, y)| (t * scale, y / height))
                 .collect();
             let spike: Vec<(f64, f64)> = series
-                .pairs("spike_height")
+                .pairs("spike_axis")
                 .map(|(t, y)| (t * scale, y / height))
                 .collect();
             let he_bubble = reference::points(reference::HE_1999, "t_star", "y_bubble");
@@ -625,8 +627,8 @@ pub fn evaluate(
             let amplitude: Vec<(f64, f64)> = series
                 .rows()
                 .filter_map(|r| {
-                    let top = r.get("interface_max")?;
-                    Some((r.get("time")?, 0.5 * (top - r.get("spike_height")?)))
+                    let top = r.get("bubble_axis")?;
+                    Some((r.get("time")?, 0.5 * (top - r.get("spike_axis")?)))
                 })
                 .collect();
             let atwood = (density_ratio - 1.0) / (density_ratio + 1.0);

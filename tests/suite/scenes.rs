@@ -362,3 +362,36 @@ fn report_method_fails_with_too_many_particles_at_fixed_h() {
         Err(f) => assert_meaningful(&f, "12000 particles"),
     }
 }
+
+#[test]
+fn the_axis_interface_is_where_the_colour_is_one_half_between_the_lattice_rows() {
+    // `bubble_axis` and `spike_axis` at t = 0 against a hand count: the Rayleigh-Taylor box
+    // (W = 0.25, interface 0.5 + 0.025 cos(2π x/W)) at spacing 0.0125 has its rows at
+    // (i + 1/2) dx. Within the colour kernel's radius (2 dx) of the bubble's axis (x = 0, the
+    // periodic seam) every column (x = ±0.00625, ±0.01875) is light up to the row at 0.51875
+    // and heavy from 0.53125 on, so the colour is one half midway, at 0.525; on the spike's
+    // axis (x = W/2) every column is light up to 0.46875 and heavy from 0.48125, so 0.475:
+    // the seeded interface's crest and trough, where the extreme particles (`interface_max`,
+    // `spike_height`) lie half a spacing inside their fluids. A flat interface (amplitude 0)
+    // gives 0.5 on both axes.
+    for (amplitude, bubble, spike, top_light, low_heavy) in [
+        (0.1, 0.525, 0.475, 0.51875, 0.48125),
+        (0.0, 0.5, 0.5, 0.49375, 0.50625),
+    ] {
+        let scene =
+            format!("kind = \"rayleigh_taylor\"\nspacing = 0.0125\namplitude = {amplitude}");
+        let s = setup(&scene, MODERN, 1);
+        let d = sphlab::diagnostics::measure(&s.sim, &s.probe);
+        let near = |got: Option<f64>, want: f64, what: &str| {
+            let got = got.unwrap_or_else(|| panic!("amplitude {amplitude}: no {what}"));
+            assert!(
+                (got - want).abs() < 1e-9,
+                "amplitude {amplitude}: {what} {got} against {want}"
+            );
+        };
+        near(d.bubble_axis, bubble, "bubble_axis");
+        near(d.spike_axis, spike, "spike_axis");
+        near(d.interface_max, top_light, "interface_max");
+        near(d.spike_height, low_heavy, "spike_height");
+    }
+}
