@@ -190,8 +190,8 @@ fn the_finite_depth_linear_theory_matches_a_hand_computed_rate_and_its_limits() 
     assert!((rate - s).abs() < 1e-12, "{rate} against {s}");
 }
 
-/// Two-fluid DFSPH as the dfsph variants of rayleigh_taylor.toml and diapir_mass_ratio.toml
-/// give it.
+/// Two-fluid DFSPH as the dfsph variant of diapir_mass_ratio.toml gives it (and that of
+/// rayleigh_taylor.toml did before it took `h_factor = 1.6`).
 const DFSPH_TWO_FLUIDS: &str = r#"
 integrator = "dfsph"
 h_factor = 1.3
