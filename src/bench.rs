@@ -13,7 +13,8 @@
 //!   (the report measured the cell list 5x faster);
 //! - `wcsph` with a recording (frame every 50 steps) against without, twice, alternating;
 //! - `standard`: the dam break at spacing 0.01 m (about 20,000 fluid particles; 0.04 m with
-//!   `--quick`) with WCSPH, and with DFSPH (`method = "dfsph"`, [`DFSPH`]), on 2 threads from
+//!   `--quick`) with WCSPH, and with DFSPH (`method = "dfsph"`, [`DFSPH`] with the physics
+//!   [`DFSPH_PHYSICS`]), on 2 threads from
 //!   rest to t = 0.3 s: `sim_seconds_per_hour`, the
 //!   figure that compares explicit and implicit solvers, and `front_rms_error`, the surge
 //!   front against Martin & Moyce (1952) at their points up to the time reached (as
@@ -293,14 +294,25 @@ pub struct StokesCost {
 const VRMS_LINEAR: f64 = 1.853027e-4;
 
 /// DFSPH as `validation/dam_break.toml` runs it: the default tolerances, a support of two
-/// spacings (`h = dx`, as SPlisHSPlasH's), Courant number 0.6, steps of at most 2 ms and
-/// the Chebyshev acceleration tuned for this case (spectral radius 0.98, docs/dfsph.md).
+/// spacings (`h = dx`, as SPlisHSPlasH's), Courant number 0.6, steps of at most 2 ms, the
+/// Chebyshev acceleration tuned for this case (spectral radius 0.98, docs/dfsph.md) and
+/// Morris et al.'s (1997) explicit viscosity with no-slip walls, at [`DFSPH_PHYSICS`]'s
+/// viscosity.
 pub const DFSPH: &str = r#"
 integrator = "dfsph"
 h_factor = 1.0
+viscosity = "morris1997"
 time_step = { cfl = { courant = 0.6, max_dt = 0.002 } }
 dfsph = { spectral_radius = 0.98 }
 "#;
+
+/// The physics of the DFSPH dam break (`validation/dam_break.toml`'s `dfsph` variant and
+/// the `dfsph` row of the standard case): a kinematic viscosity of 1e-3 m²/s, the
+/// dissipation that WCSPH's artificial viscosity carries on this case, `ν = α c0 h/(2(d+2))`
+/// (Monaghan 2005) with α = 0.01, c0 = 62.6 m/s and h = 0.013 m at dx = 0.01: 1.02e-3.
+/// Inviscid (water's 1e-6 acts as none at this resolution), DFSPH's surge front ran
+/// further from Martin & Moyce than WCSPH's (docs/dfsph.md, "The dam-break front").
+pub const DFSPH_PHYSICS: &str = "viscosity = 1e-3";
 
 const WCSPH: &str = r#"
 kernel = "wendland_c2"
@@ -476,10 +488,11 @@ fn time_steps<const D: usize>(
     })
 }
 
-/// The standard dam break at `spacing` with the method `definition` (labelled `label`) on 2
-/// threads, from rest to `end` s: the whole run is timed (the surge front is measured every
-/// 20 steps, outside the timing).
-fn standard(label: &str, definition: &str, spacing: f64, end: f64) -> Row {
+/// The standard dam break at `spacing` with the method `definition` (labelled `label`) and
+/// the physics `physics` (a `[physics]` table's keys, empty for the defaults) on 2 threads,
+/// from rest to `end` s: the whole run is timed (the surge front is measured every 20 steps,
+/// outside the timing).
+fn standard(label: &str, definition: &str, physics: &str, spacing: f64, end: f64) -> Row {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(2)
         .build()
@@ -487,7 +500,7 @@ fn standard(label: &str, definition: &str, spacing: f64, end: f64) -> Row {
     pool.install(|| {
         let scene: Scene = toml::from_str(&format!("kind = \"dam_break\"\nspacing = {spacing}"))
             .expect("scene parses");
-        let physics = Physics::default();
+        let physics: Physics = toml::from_str(physics).expect("built-in benchmark physics parses");
         let mut s = setup::build::<2>(&scene, &method(definition), &physics, &Limits::default(), 1);
         let a = scene.length();
         let g = physics.gravity[1].abs();
@@ -748,8 +761,8 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
     }
     if wanted("standard") {
         let spacing = if quick { 0.04 } else { 0.01 };
-        rows.push(standard("wcsph", WCSPH, spacing, 0.3));
-        rows.push(standard("dfsph", DFSPH, spacing, 0.3));
+        rows.push(standard("wcsph", WCSPH, "", spacing, 0.3));
+        rows.push(standard("dfsph", DFSPH, DFSPH_PHYSICS, spacing, 0.3));
         eprintln!("bench: standard dam break done");
     }
     let per_height: &[usize] = if quick { &[20, 30] } else { &[20, 40, 60, 80] };

@@ -4,13 +4,15 @@
 //! run as unstable with its reason.
 
 use crate::harness::{assert_stays_at_rest, run_to};
-// The method as validation/dam_break.toml gives it: `sphlab bench --case standard`'s.
-use sphlab::bench::DFSPH as DFSPH_DAM_BREAK;
+// The method and physics as validation/dam_break.toml gives them: `sphlab bench --case
+// standard`'s.
+use sphlab::bench::{DFSPH as DFSPH_DAM_BREAK, DFSPH_PHYSICS};
 use sphlab::physics::Physics;
 use sphlab::scene::Scene;
 use sphlab::setup::{build, Setup};
 use sphlab::sim::method::Method;
 use sphlab::sim::stability::Limits;
+use sphlab::validation::{reference, rms_relative_error};
 
 /// The default solve at steps of at most 1 ms.
 const DFSPH: &str = r#"
@@ -28,10 +30,25 @@ dfsph = { density_tolerance = 1e-5, divergence_tolerance = 1e-5 }
 "#;
 
 fn setup(scene: &str, method: &str) -> Setup<2> {
+    setup_with(scene, method, "")
+}
+
+/// As [`setup`], with the keys `physics` of a `[physics]` table.
+fn setup_with(scene: &str, method: &str, physics: &str) -> Setup<2> {
     let scene: Scene = toml::from_str(scene).expect("scene parses");
     let method: Method = toml::from_str(method).expect("method parses");
     method.validate().expect("method is valid");
-    build::<2>(&scene, &method, &Physics::default(), &Limits::default(), 1)
+    let physics: Physics = toml::from_str(physics).expect("physics parses");
+    build::<2>(&scene, &method, &physics, &Limits::default(), 1)
+}
+
+/// The dam-break variant (method and physics) at `spacing`.
+fn dam_break_variant(spacing: f64) -> Setup<2> {
+    setup_with(
+        &format!("kind = \"dam_break\"\nspacing = {spacing}"),
+        DFSPH_DAM_BREAK,
+        DFSPH_PHYSICS,
+    )
 }
 
 /// Runs to `end` s, calling `each` on every step's diagnostics.
@@ -81,7 +98,7 @@ fn an_incompressible_column_holds_its_volume() {
     assert!(iterations >= 2.0, "the solve iterates ({iterations})");
     // The dam-break variant's steps (Courant 0.6, up to 2 ms) carry a larger linearisation
     // error (measured 3.4e-4 at 0.05, 6.8e-4 at 0.02 to 0.7 s): within the issue's 0.1 %.
-    let mut s = setup("kind = \"dam_break\"\nspacing = 0.05", DFSPH_DAM_BREAK);
+    let mut s = dam_break_variant(0.05);
     let mut worst = 0.0f64;
     run_to(&mut s, 0.4, |d| {
         worst = worst.max(d.mean_density_error);
@@ -91,11 +108,40 @@ fn an_incompressible_column_holds_its_volume() {
     assert!(worst <= 1e-3, "mean density error reached {worst:.3e}");
 }
 
+/// The surge front's rms error against Martin & Moyce (1952) to T = 3 of a dam break at
+/// spacing 0.04 to 1 s, the front measured after every step.
+fn front_error(mut s: Setup<2>) -> f64 {
+    let a = 1.0f64;
+    let scale = (2.0 * 9.81 / a).sqrt();
+    let mut front = Vec::new();
+    run_to(&mut s, 1.0, |d| {
+        front.push((d.time * scale, d.front.expect("a dam-break front") / a));
+    });
+    let data = reference::points(reference::MARTIN_MOYCE_FRONT, "T", "Z");
+    rms_relative_error(&front, &data, 3.0, 0.0).expect("the front spans the points")
+}
+
+#[test]
+fn the_viscosity_brings_the_dam_break_front_towards_martin_and_moyce() {
+    // validation/dam_break.toml's dfsph variant at resolution 25 (spacing 0.04): its viscosity
+    // (1e-3 m^2/s, no-slip walls) slows the surge front, inviscid ahead of the experiment
+    // from T = 0.8 on (docs/dfsph.md). Measured: 10.6 % viscous, 12.4 % inviscid (wcsph
+    // 10.5 % in sphlab validate).
+    let viscous = front_error(dam_break_variant(0.04));
+    let inviscid = front_error(setup(
+        "kind = \"dam_break\"\nspacing = 0.04",
+        &DFSPH_DAM_BREAK.replace("viscosity = \"morris1997\"\n", ""),
+    ));
+    assert!(viscous < 0.11, "viscous front error {viscous:.4}");
+    assert!(
+        inviscid > viscous + 0.01,
+        "inviscid {inviscid:.4}, viscous {viscous:.4}"
+    );
+}
+
 /// Bits of every particle's position, velocity and pressure after `steps` steps.
 fn state(threads: usize, steps: usize) -> Vec<(u32, [u64; 5])> {
-    crate::harness::bits_after(threads, steps, true, || {
-        setup("kind = \"dam_break\"\nspacing = 0.02", DFSPH_DAM_BREAK)
-    })
+    crate::harness::bits_after(threads, steps, true, || dam_break_variant(0.02))
 }
 
 #[test]
