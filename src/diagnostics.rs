@@ -17,6 +17,7 @@
 
 use crate::output::csv::{clock, number, Column};
 use crate::scene::{Probe, TaylorGreen};
+use crate::sim::kernel::{Kernel, WendlandC2};
 use crate::sim::step::Simulation;
 use crate::sim::vector::Vector;
 
@@ -373,7 +374,7 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
          vertical line through the mode's crest `x = 0` (at `z = 0` in 3-D), the highest \
          height where the heavy fluid's colour field `c(y) = Σ_j V_j c_j w_j / Σ_j V_j w_j` \
          is one half, `c_j` 1 for the heavy fluid and 0 for the light, `V_j = m_j/ρ0_j`, \
-         `w_j = (1 - q)^4 (1 + 4q)` (Wendland C2), `q = r_j / (2 dx)`, the top of the \
+         `w_j` Wendland C2 of support `2 dx` (zero beyond), the top of the \
          highest sample with `c < 1/2` (samples every `dx/4`, crossing interpolated \
          linearly): the interface position He et al. (1999) track, the contour of the \
          phase field's mid value on the axis, where `interface_max` is the highest light \
@@ -674,6 +675,8 @@ fn colour_profile<const D: usize>(
     let p = &sim.particles;
     let dx = sim.params.spacing;
     let (radius, step) = (COLOUR_RADIUS * dx, dx / COLOUR_SAMPLES);
+    // Support `2h = radius`; its normalisation cancels in the ratio.
+    let kernel = WendlandC2::new::<D>(0.5 * radius);
     let floor = sim.domain.lo[1].max(0.0);
     let n = ((top - floor) / step).ceil() as usize + 1;
     let (mut num, mut den) = (vec![0.0; n], vec![0.0; n]);
@@ -696,12 +699,9 @@ fn colour_profile<const D: usize>(
         let colour = if k.index() == 0 { 0.0 } else { 1.0 };
         for s in first..=last {
             let dy = floor + s as f64 * step - x[1];
-            let q = (across + dy * dy).sqrt() / radius;
-            if q < 1.0 {
-                let w = volume * (1.0 - q).powi(4) * (1.0 + 4.0 * q);
-                num[s] += w * colour;
-                den[s] += w;
-            }
+            let w = volume * Kernel::<D>::w(&kernel, (across + dy * dy).sqrt());
+            num[s] += w * colour;
+            den[s] += w;
         }
     }
     (0..n)
