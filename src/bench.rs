@@ -14,7 +14,8 @@
 //! - `wcsph` with a recording (frame every 50 steps) against without, twice, alternating;
 //! - `standard`: the dam break at spacing 0.01 m (about 20,000 fluid particles; 0.04 m with
 //!   `--quick`) with WCSPH, and with DFSPH (`method = "dfsph"`, [`DFSPH`] with the physics
-//!   [`DFSPH_PHYSICS`]), on 2 threads from
+//!   [`DFSPH_PHYSICS`]; and as `dfsph_peer_tolerance`, [`DFSPH_PEER_TOLERANCE`], at the
+//!   tolerances of SPlisHSPlasH's own dam-break scene), on 2 threads from
 //!   rest to t = 0.3 s: `sim_seconds_per_hour`, the
 //!   figure that compares explicit and implicit solvers, and `front_rms_error`, the surge
 //!   front against Martin & Moyce (1952) at their points up to the time reached (as
@@ -313,6 +314,19 @@ dfsph = { spectral_radius = 0.98 }
 /// Inviscid (water's 1e-6 acts as none at this resolution), DFSPH's surge front ran
 /// further from Martin & Moyce than WCSPH's (docs/dfsph.md, "The dam-break front").
 pub const DFSPH_PHYSICS: &str = "viscosity = 1e-3";
+
+/// [`DFSPH`] at the peer's tolerances: SPlisHSPlasH 2.19's own 2-D dam-break scene
+/// (`DamBreakModel_2D.json`, the scene of the comparison in docs/dfsph.md) stops its density solve at a
+/// mean compression of 0.1 % (`maxError = 0.1`, in per cent) and its divergence-free solve
+/// at 0.1 % (`maxErrorV`); [`Dfsph`](crate::sim::dfsph::Dfsph)'s defaults are 0.01 % and
+/// 0.1 %. The row `dfsph_peer_tolerance` compares the two codes at the same accuracy.
+pub const DFSPH_PEER_TOLERANCE: &str = r#"
+integrator = "dfsph"
+h_factor = 1.0
+viscosity = "morris1997"
+time_step = { cfl = { courant = 0.6, max_dt = 0.002 } }
+dfsph = { spectral_radius = 0.98, density_tolerance = 1e-3, divergence_tolerance = 1e-3 }
+"#;
 
 const WCSPH: &str = r#"
 kernel = "wendland_c2"
@@ -763,6 +777,13 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
         let spacing = if quick { 0.04 } else { 0.01 };
         rows.push(standard("wcsph", WCSPH, "", spacing, 0.3));
         rows.push(standard("dfsph", DFSPH, DFSPH_PHYSICS, spacing, 0.3));
+        rows.push(standard(
+            "dfsph_peer_tolerance",
+            DFSPH_PEER_TOLERANCE,
+            DFSPH_PHYSICS,
+            spacing,
+            0.3,
+        ));
         eprintln!("bench: standard dam break done");
     }
     let per_height: &[usize] = if quick { &[20, 30] } else { &[20, 40, 60, 80] };

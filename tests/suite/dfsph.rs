@@ -6,7 +6,7 @@
 use crate::harness::{assert_stays_at_rest, run_to};
 // The method and physics as validation/dam_break.toml gives them: `sphlab bench --case
 // standard`'s.
-use sphlab::bench::{DFSPH as DFSPH_DAM_BREAK, DFSPH_PHYSICS};
+use sphlab::bench::{DFSPH as DFSPH_DAM_BREAK, DFSPH_PEER_TOLERANCE, DFSPH_PHYSICS};
 use sphlab::physics::Physics;
 use sphlab::scene::Scene;
 use sphlab::setup::{build, Setup};
@@ -106,6 +106,36 @@ fn an_incompressible_column_holds_its_volume() {
         assert!(solve <= tolerance, "density solve error {solve:.3e}");
     });
     assert!(worst <= 1e-3, "mean density error reached {worst:.3e}");
+}
+
+#[test]
+fn at_the_peers_tolerance_the_dam_break_keeps_its_density_within_a_tenth_of_a_percent() {
+    // The bench's `dfsph_peer_tolerance` row (density and divergence solves to 0.1 %, as
+    // SPlisHSPlasH's dam-break scene) at spacing 0.04 to 0.7 s: every step's mean density
+    // error is within the 0.1 % (measured every step: at most 0.066 %; at spacings
+    // 0.05 / 0.02: 0.066 / 0.065 %; 0.067 % at 0.01 every 20 steps), in fewer density
+    // iterations than at the default 0.01 % (4.7 against 11.0 a step).
+    let iterations = |definition: &str| {
+        let mut s = setup_with(
+            "kind = \"dam_break\"\nspacing = 0.04",
+            definition,
+            DFSPH_PHYSICS,
+        );
+        let (mut worst, mut total, mut steps) = (0.0f64, 0.0, 0.0);
+        run_to(&mut s, 0.7, |d| {
+            worst = worst.max(d.mean_density_error);
+            total += d.get("density_iterations").expect("a dfsph column");
+            steps += 1.0;
+        });
+        (worst, total / steps)
+    };
+    let (worst, peer) = iterations(DFSPH_PEER_TOLERANCE);
+    assert!(worst <= 1e-3, "mean density error reached {worst:.3e}");
+    let (_, default) = iterations(DFSPH_DAM_BREAK);
+    assert!(
+        peer < default,
+        "density iterations a step: {peer:.1} at 0.1 %, {default:.1} at 0.01 %"
+    );
 }
 
 /// The surge front's rms error against Martin & Moyce (1952) to T = 3 of a dam break at
