@@ -16,7 +16,7 @@ use super::forces::pressure::{PressureForce, PressureVisitor, SphNeighbours};
 use super::forces::viscosity::{Inviscid, ViscosityVisitor, ViscousForce};
 use super::forces::{Fields, Pair, Resolve};
 use super::kernel::Kernel;
-use super::method::Method;
+use super::method::{LennardJones, Method};
 use super::neighbours::{CellGrid, NeighbourList, WallLists};
 use super::particles::Particles;
 use super::step::Params;
@@ -39,6 +39,8 @@ pub struct Work<const D: usize> {
     pub vol: Vec<f64>,
     /// `p/ρ^2` of the last evaluation.
     pub p_rho2: Vec<f64>,
+    /// `1/m` of the last evaluation.
+    pub inv_mass: Vec<f64>,
     /// Neighbour counts (self excluded) of the last evaluation.
     pub neighbours: Vec<u32>,
 }
@@ -55,6 +57,7 @@ impl<const D: usize> Work<D> {
             scratch: vec![0.0; n],
             vol: vec![0.0; n],
             p_rho2: vec![0.0; n],
+            inv_mass: vec![0.0; n],
             neighbours: vec![0; n],
         }
     }
@@ -285,14 +288,17 @@ where
         work.vol
             .par_iter_mut()
             .zip(work.p_rho2.par_iter_mut())
+            .zip(work.inv_mass.par_iter_mut())
             .enumerate()
             .with_min_len(MIN_CHUNK)
-            .for_each(|(i, (vol, p_rho2))| {
+            .for_each(|(i, ((vol, p_rho2), inv_mass))| {
                 *vol = mass[i] / rho[i];
                 *p_rho2 = p[i] / (rho[i] * rho[i]);
+                *inv_mass = 1.0 / mass[i];
             });
         let f = Fields {
             mass,
+            inv_mass: &work.inv_mass,
             rho,
             p,
             kind,
@@ -301,89 +307,270 @@ where
             near: &work.near,
             vel,
         };
-        let g = par.gravity;
-        let eta2 = 0.01 * par.h * par.h;
-        let (continuity, delta_h_c0, walls_sph) =
-            (self.continuity, self.delta_h_c0, self.walls_sph);
-        let lj = par.lj;
-        acc.par_iter_mut()
-            .zip(drho.par_iter_mut())
-            .zip(work.neighbours.par_iter_mut())
-            .enumerate()
-            .with_min_len(MIN_CHUNK)
-            .for_each(|(i, ((acc_i, drho_i), count))| {
-                *acc_i = Vector::ZERO;
-                *drho_i = 0.0;
-                let rho_i = rho[i];
-                if !kind[i].is_fluid() {
-                    // A dynamic boundary particle: its density rate only.
-                    if dynamic_walls && continuity {
-                        let mut n = 0u32;
-                        list.for_each_neighbour(pos, i, |j, rij, r2| {
-                            if j == i || r2 == 0.0 || !kind[j].is_fluid() && !walls_sph {
-                                return;
-                            }
-                            n += 1;
-                            let grad = rij * k.dw_over_r(r2.sqrt());
-                            *drho_i += continuity::rate(rho_i, f.vol[j], vel[i] - vel[j], grad);
-                        });
-                        *count = n;
-                    }
-                    return;
+        let pairs = PairLoop::<D, K, P, V> {
+            kernel: k,
+            pressure: &self.pressure,
+            viscosity: &self.viscosity,
+            f,
+            pos,
+            list,
+            g: par.gravity,
+            eta2: 0.01 * par.h * par.h,
+            continuity: self.continuity,
+            delta_h_c0: self.delta_h_c0,
+            walls_sph: self.walls_sph,
+            dynamic_walls,
+            lj: par.lj,
+        };
+        if list.ascending_symmetric() {
+            // Blocks of consecutive particles, each pair inside a block computed once. The
+            // sums do not depend on the blocks (see `PairLoop::block`): a few per thread
+            // balance the load, and larger blocks leave fewer pairs crossing them.
+            let n = acc.len();
+            let len = n.div_ceil(4 * rayon::current_num_threads()).max(BLOCK_MIN);
+            acc.par_chunks_mut(len)
+                .zip(drho.par_chunks_mut(len))
+                .zip(work.neighbours.par_chunks_mut(len))
+                .enumerate()
+                .for_each(|(b, ((acc, drho), count))| pairs.block(b * len, acc, drho, count));
+        } else {
+            acc.par_iter_mut()
+                .zip(drho.par_iter_mut())
+                .zip(work.neighbours.par_iter_mut())
+                .enumerate()
+                .with_min_len(MIN_CHUNK)
+                .for_each(|(i, ((acc_i, drho_i), count))| pairs.one_sided(i, acc_i, drho_i, count));
+        }
+    }
+}
+
+/// Smallest block of [`PairLoop::block`] (particles).
+const BLOCK_MIN: usize = 4096;
+
+/// The fused pair loop of an evaluation: accelerations, density rates and neighbour counts
+/// from the neighbour lists, for kernel `K`, pressure force `P` and viscosity `V`.
+struct PairLoop<'a, const D: usize, K, P: PressureForce<D>, V: ViscousForce<D>> {
+    kernel: &'a K,
+    pressure: &'a P::Ready,
+    viscosity: &'a V::Ready,
+    f: Fields<'a, D>,
+    pos: &'a [Vector<D>],
+    list: &'a NeighbourList<D>,
+    g: Vector<D>,
+    /// `η^2 = 0.01 h^2`.
+    eta2: f64,
+    continuity: bool,
+    delta_h_c0: Option<f64>,
+    walls_sph: bool,
+    dynamic_walls: bool,
+    lj: Option<LennardJones>,
+}
+
+impl<const D: usize, K, P, V> PairLoop<'_, D, K, P, V>
+where
+    K: Kernel<D>,
+    P: PressureForce<D>,
+    V: ViscousForce<D>,
+{
+    /// The pressure's and the viscosity's quantities of fluid particle `i`.
+    #[inline(always)]
+    fn own(&self, i: usize) -> (P::Own, V::Own) {
+        (
+            P::own(self.pressure, i, &self.f),
+            V::own(self.viscosity, i, &self.f),
+        )
+    }
+
+    /// The pair `(i, j)` at difference `r_ij` with `|r_ij|^2 = r2`.
+    #[inline(always)]
+    fn pair(&self, i: usize, j: usize, rij: Vector<D>, r2: f64) -> Pair<D> {
+        let r = r2.sqrt();
+        let dw_r = self.kernel.dw_over_r(r);
+        Pair {
+            j,
+            rij,
+            r2,
+            r,
+            inv_r: 1.0 / r,
+            grad: rij * dw_r,
+            r_dot_grad: r2 * dw_r,
+            inv_r2_eta2: 1.0 / (r2 + self.eta2),
+            vij: self.f.vel[i] - self.f.vel[j],
+        }
+    }
+
+    /// Adds the pair's terms to fluid particle `i`'s density rate `d` and acceleration `a`,
+    /// in the order of the one-sided loop: continuity, diffusion; pressure, viscosity.
+    #[inline(always)]
+    fn add(
+        &self,
+        i: usize,
+        own: &(P::Own, V::Own),
+        pair: &Pair<D>,
+        a: &mut Vector<D>,
+        d: &mut f64,
+    ) {
+        let (f, j) = (&self.f, pair.j);
+        if self.continuity {
+            *d += continuity::rate(f.rho[i], f.vol[j], pair.vij, pair.grad);
+            if let Some(dhc) = self.delta_h_c0 {
+                if f.kind[i] == f.kind[j] {
+                    *d += molteni_colagrossi2009::rate(
+                        dhc,
+                        f.rho[i],
+                        f.rho[j],
+                        f.vol[j],
+                        pair.r_dot_grad,
+                        pair.inv_r2_eta2,
+                    );
                 }
-                let own_p = P::own(&self.pressure, i, &f);
-                let own_v = V::own(&self.viscosity, i, &f);
-                let mut a = g;
-                let mut d = 0.0;
-                let mut n = 0u32;
-                list.for_each_neighbour(pos, i, |j, rij, r2| {
-                    if j == i || r2 == 0.0 {
-                        return;
-                    }
-                    let fluid_j = kind[j].is_fluid();
-                    if !fluid_j && !walls_sph {
-                        if let Some(lj) = lj {
-                            a += lj.accel(rij, r2.sqrt());
+            }
+        }
+        *a += P::accel(self.pressure, &own.0, f, pair);
+        if V::ACTIVE {
+            *a += V::accel(self.viscosity, &own.1, f, pair);
+        }
+    }
+
+    /// Neighbour `j`'s terms in fluid particle `i`'s sums (`n` counts the SPH neighbours):
+    /// nothing for `i` itself or a coincident particle; the Lennard-Jones push of a wall
+    /// particle when walls take no part in SPH sums.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn neighbour(
+        &self,
+        i: usize,
+        own: &(P::Own, V::Own),
+        j: usize,
+        rij: Vector<D>,
+        r2: f64,
+        a: &mut Vector<D>,
+        d: &mut f64,
+        n: &mut u32,
+    ) {
+        if j == i || r2 == 0.0 {
+            return;
+        }
+        if !self.f.kind[j].is_fluid() && !self.walls_sph {
+            if let Some(lj) = self.lj {
+                *a += lj.accel(rij, r2.sqrt());
+            }
+            return;
+        }
+        *n += 1;
+        let pair = self.pair(i, j, rij, r2);
+        self.add(i, own, &pair, a, d);
+    }
+
+    /// The density rate of wall particle `i` (a dynamic boundary particle), over its list.
+    fn wall_rate(&self, i: usize, drho_i: &mut f64, count: &mut u32) {
+        let (f, k) = (&self.f, self.kernel);
+        let rho_i = f.rho[i];
+        let mut n = 0u32;
+        self.list.for_each_neighbour(self.pos, i, |j, rij, r2| {
+            if j == i || r2 == 0.0 || !f.kind[j].is_fluid() && !self.walls_sph {
+                return;
+            }
+            n += 1;
+            let grad = rij * k.dw_over_r(r2.sqrt());
+            *drho_i += continuity::rate(rho_i, f.vol[j], f.vel[i] - f.vel[j], grad);
+        });
+        *count = n;
+    }
+
+    /// Particle `i`'s sums over its whole list, every pair seen from `i`'s side.
+    fn one_sided(&self, i: usize, acc_i: &mut Vector<D>, drho_i: &mut f64, count: &mut u32) {
+        *acc_i = Vector::ZERO;
+        *drho_i = 0.0;
+        if !self.f.kind[i].is_fluid() {
+            if self.dynamic_walls && self.continuity {
+                self.wall_rate(i, drho_i, count);
+            }
+            return;
+        }
+        let own = self.own(i);
+        let (mut a, mut d, mut n) = (self.g, 0.0, 0u32);
+        self.list.for_each_neighbour(self.pos, i, |j, rij, r2| {
+            self.neighbour(i, &own, j, rij, r2, &mut a, &mut d, &mut n)
+        });
+        *acc_i = a;
+        *drho_i = d;
+        *count = n;
+    }
+
+    /// The sums of particles `lo..lo + acc.len()` (a block), with each pair of particles
+    /// inside the block computed once and added to both sums (for lists that are
+    /// [`NeighbourList::ascending_symmetric`]).
+    ///
+    /// Seen from `j`, the pair `(i, j)` has the difference `-r_ij`, the same `r`, `-∇_i W_ij`
+    /// and `-v_ij`: every term is the one `j`'s own loop computes, to the bit (the terms are
+    /// written as products of these). The order of each sum is kept too. A list is in
+    /// increasing index, so particle `i`'s sum over it runs through the neighbours below
+    /// the block, those in the block below `i`, then those above `i`: the first are added
+    /// first (a pass over the block), the second arrive from the lower particles' own
+    /// passes, which run in increasing index before `i`'s, and the third are `i`'s pass.
+    /// Every sum is therefore the one-sided loop's, bit for bit, for any block boundaries
+    /// and thread count; a pair crossing a boundary is computed from both sides. A wall
+    /// particle adds its terms to the fluid sums above it in its block the same way.
+    fn block(&self, lo: usize, acc: &mut [Vector<D>], drho: &mut [f64], count: &mut [u32]) {
+        let hi = lo + acc.len();
+        let kind = self.f.kind;
+        for i in lo..hi {
+            let s = i - lo;
+            acc[s] = Vector::ZERO;
+            drho[s] = 0.0;
+            if kind[i].is_fluid() {
+                let own = self.own(i);
+                let (mut a, mut d, mut n) = (self.g, 0.0, 0u32);
+                self.list
+                    .for_each_neighbour_between(self.pos, i, 0, lo, |j, rij, r2| {
+                        self.neighbour(i, &own, j, rij, r2, &mut a, &mut d, &mut n)
+                    });
+                (acc[s], drho[s], count[s]) = (a, d, n);
+            }
+        }
+        for i in lo..hi {
+            let s = i - lo;
+            if !kind[i].is_fluid() {
+                if self.dynamic_walls && self.continuity {
+                    self.wall_rate(i, &mut drho[s], &mut count[s]);
+                }
+                self.list
+                    .for_each_neighbour_between(self.pos, i, i + 1, hi, |j, rij, r2| {
+                        if kind[j].is_fluid() {
+                            let t = j - lo;
+                            let own_j = self.own(j);
+                            self.neighbour(
+                                j,
+                                &own_j,
+                                i,
+                                -rij,
+                                r2,
+                                &mut acc[t],
+                                &mut drho[t],
+                                &mut count[t],
+                            );
                         }
-                        return;
-                    }
-                    n += 1;
-                    let r = r2.sqrt();
-                    let dw_r = k.dw_over_r(r);
-                    let pair = Pair {
-                        j,
-                        rij,
-                        r2,
-                        r,
-                        inv_r: 1.0 / r,
-                        grad: rij * dw_r,
-                        r_dot_grad: r2 * dw_r,
-                        inv_r2_eta2: 1.0 / (r2 + eta2),
-                        vij: vel[i] - vel[j],
-                    };
-                    if continuity {
-                        d += continuity::rate(rho_i, f.vol[j], pair.vij, pair.grad);
-                        if let Some(dhc) = delta_h_c0 {
-                            if kind[i] == kind[j] {
-                                d += molteni_colagrossi2009::rate(
-                                    dhc,
-                                    rho_i,
-                                    rho[j],
-                                    f.vol[j],
-                                    pair.r_dot_grad,
-                                    pair.inv_r2_eta2,
-                                );
-                            }
-                        }
-                    }
-                    a += P::accel(&self.pressure, &own_p, &f, &pair);
-                    if V::ACTIVE {
-                        a += V::accel(&self.viscosity, &own_v, &f, &pair);
+                    });
+                continue;
+            }
+            let own = self.own(i);
+            let (mut a, mut d, mut n) = (acc[s], drho[s], count[s]);
+            self.list
+                .for_each_neighbour_between(self.pos, i, i + 1, usize::MAX, |j, rij, r2| {
+                    if j < hi && r2 != 0.0 && kind[j].is_fluid() {
+                        n += 1;
+                        let pair = self.pair(i, j, rij, r2);
+                        self.add(i, &own, &pair, &mut a, &mut d);
+                        let t = j - lo;
+                        let own_j = self.own(j);
+                        self.add(j, &own_j, &pair.reversed(i), &mut acc[t], &mut drho[t]);
+                        count[t] += 1;
+                    } else {
+                        self.neighbour(i, &own, j, rij, r2, &mut a, &mut d, &mut n);
                     }
                 });
-                *acc_i = a;
-                *drho_i = d;
-                *count = n;
-            });
+            (acc[s], drho[s], count[s]) = (a, d, n);
+        }
     }
 }

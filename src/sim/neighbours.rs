@@ -490,6 +490,55 @@ impl<const D: usize> NeighbourList<D> {
             k += count;
         }
     }
+    /// True when each list holds its neighbours in increasing index and the difference of a
+    /// pair seen from its other side is exactly the negated one, `x_j - x_i = -(x_i - x_j)`:
+    /// so without periodic axes (the grid scans the rows of cells around a particle in
+    /// increasing index, and no image shift or nearest-image correction enters a difference).
+    /// The condition of [`NeighbourList::for_each_neighbour_between`] and of the pair loops
+    /// that visit each pair once.
+    pub fn ascending_symmetric(&self) -> bool {
+        !self.any_periodic
+    }
+
+    /// [`NeighbourList::for_each_neighbour`] restricted to the neighbours `j` in `lo..hi`:
+    /// the others are passed over before their position is read. Only for lists that are
+    /// [`NeighbourList::ascending_symmetric`] (it stops at the first `j >= hi`).
+    #[inline(always)]
+    pub fn for_each_neighbour_between<F: FnMut(usize, Vector<D>, f64)>(
+        &self,
+        pos: &[Vector<D>],
+        i: usize,
+        lo: usize,
+        hi: usize,
+        mut f: F,
+    ) {
+        debug_assert!(!self.any_periodic);
+        let xi = pos[i];
+        let (mut k, b) = (self.start[i] as usize, self.start[i + 1] as usize);
+        while k < b {
+            let head = u32::from(self.words[k]) | u32::from(self.words[k + 1]) << 16;
+            let count = self.words[k + 2] as usize;
+            let j0 = (head & INDEX_MASK) as usize;
+            // The shift is zero without periodic axes; added as the full loop adds it.
+            let xs = xi + self.shifts[(head >> (32 - CODE_BITS)) as usize];
+            k += HEADER;
+            for &o in &self.words[k..k + count] {
+                let j = j0 + o as usize;
+                if j < lo {
+                    continue;
+                }
+                if j >= hi {
+                    return;
+                }
+                let rij = xs - pos[j];
+                let r2 = rij.norm2();
+                if r2 < self.radius2 {
+                    f(j, rij, r2);
+                }
+            }
+            k += count;
+        }
+    }
 }
 
 /// Encodes particle `i`'s list (the grid's candidates within its radius, in its order) as

@@ -64,6 +64,8 @@ pub const MAX_KINDS: usize = 2;
 pub struct Fields<'a, const D: usize> {
     /// Masses (kg, kg/m in 2-D).
     pub mass: &'a [f64],
+    /// Reciprocal masses `1/m`.
+    pub inv_mass: &'a [f64],
     /// Densities.
     pub rho: &'a [f64],
     /// Pressures (Pa).
@@ -103,6 +105,22 @@ pub struct Pair<const D: usize> {
     pub inv_r2_eta2: f64,
     /// `v_ij = v_i - v_j`.
     pub vij: Vector<D>,
+}
+
+impl<const D: usize> Pair<D> {
+    /// The same pair seen from `j` (`i` its neighbour): `r_ji = -r_ij`, `∇_j W_ji = -∇_i W_ij`,
+    /// `v_ji = -v_ij`, the rest unchanged. Negation is exact, so each field is the one `j`'s
+    /// side computes from `x_j - x_i` and `v_j - v_i` (up to the sign of a zero component).
+    #[inline(always)]
+    pub fn reversed(&self, i: usize) -> Self {
+        Pair {
+            j: i,
+            rij: -self.rij,
+            grad: -self.grad,
+            vij: -self.vij,
+            ..*self
+        }
+    }
 }
 
 /// Declares a method family from one registration line per method (`module::Type`): the

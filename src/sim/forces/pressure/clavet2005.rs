@@ -47,7 +47,7 @@ impl<const D: usize> PressureForce<D> for Clavet2005 {
 
     #[inline(always)]
     fn own(_: &Ready, i: usize, f: &Fields<D>) -> f64 {
-        1.0 / f.mass[i]
+        f.inv_mass[i]
     }
 
     #[inline(always)]
