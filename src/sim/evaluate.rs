@@ -18,6 +18,7 @@ use super::forces::{Fields, Pair, Resolve};
 use super::kernel::Kernel;
 use super::method::{LennardJones, Method};
 use super::neighbours::{CellGrid, NeighbourList, WallLists};
+use super::parallel::pair_block_len;
 use super::particles::Particles;
 use super::step::Params;
 use super::vector::Vector;
@@ -323,11 +324,9 @@ where
             lj: par.lj,
         };
         if list.ascending_symmetric() {
-            // Blocks of consecutive particles, each pair inside a block computed once. The
-            // sums do not depend on the blocks (see `PairLoop::block`): a few per thread
-            // balance the load, and larger blocks leave fewer pairs crossing them.
-            let n = acc.len();
-            let len = n.div_ceil(4 * rayon::current_num_threads()).max(BLOCK_MIN);
+            // Blocks of consecutive particles, each pair inside a block computed once; the
+            // sums do not depend on the blocks (see `PairLoop::block`).
+            let len = pair_block_len(acc.len());
             acc.par_chunks_mut(len)
                 .zip(drho.par_chunks_mut(len))
                 .zip(work.neighbours.par_chunks_mut(len))
@@ -343,9 +342,6 @@ where
         }
     }
 }
-
-/// Smallest block of [`PairLoop::block`] (particles).
-const BLOCK_MIN: usize = 4096;
 
 /// The fused pair loop of an evaluation: accelerations, density rates and neighbour counts
 /// from the neighbour lists, for kernel `K`, pressure force `P` and viscosity `V`.

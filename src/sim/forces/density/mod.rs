@@ -37,6 +37,18 @@ pub fn summation_pass<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
     if M::RATE && near_coef.is_none() {
         return;
     }
+    if sph.list.ascending_symmetric() {
+        // Blocks of consecutive particles, each pair inside a block computed once; the sums
+        // do not depend on the blocks (see `summation_block`).
+        let len = crate::sim::parallel::pair_block_len(rho.len());
+        rho.par_chunks_mut(len)
+            .zip(near.par_chunks_mut(len))
+            .enumerate()
+            .for_each(|(b, (rho, near))| {
+                summation_block::<D, M, K>(k, sph, b * len, rho, near, near_coef)
+            });
+        return;
+    }
     rho.par_iter_mut()
         .zip(near.par_iter_mut())
         .enumerate()
@@ -63,6 +75,88 @@ pub fn summation_pass<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
                 *near_i = c * sph.mass[i] * s2;
             }
         });
+}
+
+/// [`summation_pass`] over the particles `lo..lo + rho.len()` (a block), for lists that are
+/// [`crate::sim::neighbours::NeighbourList::ascending_symmetric`]: `W_ij` of each pair inside
+/// the block is computed once and added to both particles' sums. The sums are accumulated in
+/// `rho` and `near` and each is the one-sided pass's to the bit, for any block: a list is in
+/// increasing index, so a particle's sum takes the neighbours below the block first (a pass
+/// over the block), then those in the block below it (added by their own passes, which run
+/// in increasing index before its own), then itself and those above it (see
+/// `PairLoop::block` in `crate::sim::evaluate`).
+fn summation_block<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
+    k: &K,
+    sph: &SphNeighbours<'_, D>,
+    lo: usize,
+    rho: &mut [f64],
+    near: &mut [f64],
+    near_coef: Option<f64>,
+) {
+    let hi = lo + rho.len();
+    let fluid = |i: usize| sph.kind[i].is_fluid();
+    // Neighbour `j`'s terms in a fluid particle's sums `s` (density) and `s2` (near-density).
+    let add = |j: usize, w: f64, s: &mut f64, s2: &mut f64| {
+        if !M::RATE {
+            *s += M::term(sph.mass[j], w);
+        }
+        if near_coef.is_some() {
+            *s2 += w * w;
+        }
+    };
+    for i in (lo..hi).filter(|&i| fluid(i)) {
+        let (mut s, mut s2) = (0.0, 0.0);
+        sph.list
+            .for_each_neighbour_between(sph.pos, i, 0, lo, |j, _, r2| {
+                if sph.counts(j) {
+                    add(j, k.w_of_r2(r2), &mut s, &mut s2);
+                }
+            });
+        if !M::RATE {
+            rho[i - lo] = s;
+        }
+        if near_coef.is_some() {
+            near[i - lo] = s2;
+        }
+    }
+    for i in lo..hi {
+        let own = i - lo;
+        let (mut s, mut s2) = (0.0, 0.0);
+        if fluid(i) {
+            if !M::RATE {
+                s = rho[own];
+            }
+            if near_coef.is_some() {
+                s2 = near[own];
+            }
+        }
+        // A wall particle only adds its terms to the fluid sums above it in the block.
+        let (fluid_i, counts_i) = (fluid(i), sph.counts(i));
+        let upto = if fluid_i { usize::MAX } else { hi };
+        if counts_i {
+            sph.list
+                .for_each_neighbour_between(sph.pos, i, i, upto, |j, _, r2| {
+                    let push = j != i && j < hi && fluid(j);
+                    let own_term = fluid_i && sph.counts(j);
+                    if !(push || own_term) {
+                        return;
+                    }
+                    let w = k.w_of_r2(r2);
+                    if own_term {
+                        add(j, w, &mut s, &mut s2);
+                    }
+                    if push {
+                        add(i, w, &mut rho[j - lo], &mut near[j - lo]);
+                    }
+                });
+        }
+        if fluid(i) && !M::RATE {
+            rho[own] = M::density(sph.mass[i], s);
+        }
+        if let Some(c) = near_coef {
+            near[own] = c * sph.mass[i] * s2;
+        }
+    }
 }
 
 method_family! {
