@@ -68,7 +68,23 @@ impl<const D: usize> Work<D> {
 pub trait Evaluate<const D: usize>: Send + Sync {
     /// Sorts by cell and computes density (summation), pressure, wall state, accelerations
     /// and density rates at the current positions and velocities.
-    fn evaluate(&self, particles: &mut Particles<D>, work: &mut Work<D>, params: &Params<D>);
+    fn evaluate(&self, particles: &mut Particles<D>, work: &mut Work<D>, params: &Params<D>) {
+        let block = pair_block_len(particles.len());
+        self.evaluate_blocked(particles, work, params, Some(block));
+    }
+
+    /// [`Evaluate::evaluate`] with the pair loops (summation and forces) over blocks of
+    /// `block` consecutive particles, each pair inside a block computed once, or with
+    /// `None` over every pair from both of its sides: the sums are the same to the bit (the
+    /// one-sided loops are the reference the blocks are tested against). The blocks are
+    /// used only where the lists are [`NeighbourList::ascending_symmetric`].
+    fn evaluate_blocked(
+        &self,
+        particles: &mut Particles<D>,
+        work: &mut Work<D>,
+        params: &Params<D>,
+        block: Option<usize>,
+    );
 }
 
 /// The evaluation for kernel `K`, pressure force `P` and viscosity `V`.
@@ -190,12 +206,14 @@ struct SumPass<'a, 'b, K, const D: usize> {
     rho: &'a mut [f64],
     near: &'a mut [f64],
     near_coef: Option<f64>,
+    block: Option<usize>,
 }
 
 impl<const D: usize, K: Kernel<D>> DensityVisitor<D> for SumPass<'_, '_, K, D> {
     type Output = ();
     fn visit<M: DensityMethod<D>>(self, _: &M) {
-        summation_pass::<D, M, K>(self.kernel, self.sph, self.rho, self.near, self.near_coef);
+        let (rho, near) = (self.rho, self.near);
+        summation_pass::<D, M, K>(self.kernel, self.sph, rho, near, self.near_coef, self.block);
     }
 }
 
@@ -218,7 +236,13 @@ where
     P: PressureForce<D>,
     V: ViscousForce<D>,
 {
-    fn evaluate(&self, particles: &mut Particles<D>, work: &mut Work<D>, par: &Params<D>) {
+    fn evaluate_blocked(
+        &self,
+        particles: &mut Particles<D>,
+        work: &mut Work<D>,
+        par: &Params<D>,
+        block: Option<usize>,
+    ) {
         // Only dynamic boundary particles read their wall neighbours.
         let walls = if self.dynamic_walls {
             WallLists::All
@@ -228,6 +252,7 @@ where
         work.list.update(&mut work.grid, particles, walls);
         let k = &self.kernel;
         let list = &work.list;
+        let block = block.filter(|_| list.ascending_symmetric());
         let Particles {
             pos,
             vel,
@@ -253,6 +278,7 @@ where
             rho,
             near: &mut work.near,
             near_coef: P::near(&self.pressure),
+            block,
         });
         // Pressure from the equation of state (fluid, and dynamic boundary particles).
         let dynamic_walls = self.dynamic_walls;
@@ -323,10 +349,9 @@ where
             dynamic_walls,
             lj: par.lj,
         };
-        if list.ascending_symmetric() {
-            // Blocks of consecutive particles, each pair inside a block computed once; the
-            // sums do not depend on the blocks (see `PairLoop::block`).
-            let len = pair_block_len(acc.len());
+        if let Some(len) = block {
+            // Each pair inside a block computed once; the sums do not depend on the blocks
+            // (see `PairLoop::block`).
             acc.par_chunks_mut(len)
                 .zip(drho.par_chunks_mut(len))
                 .zip(work.neighbours.par_chunks_mut(len))
@@ -567,6 +592,66 @@ where
                     }
                 });
             (acc[s], drho[s], count[s]) = (a, d, n);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::Physics;
+    use crate::scene::Scene;
+    use crate::setup::build as setup;
+    use crate::sim::stability::Limits;
+
+    /// The evaluation's sums after `steps` steps of `method` on a small dam break, with the
+    /// pair loops over blocks of `block` particles (`None`: one-sided), as bits.
+    fn sums(method: &str, steps: usize) -> Vec<Vec<u64>> {
+        let scene: Scene = toml::from_str("kind = \"dam_break\"\nspacing = 0.05").unwrap();
+        let method: Method = toml::from_str(method).unwrap();
+        method.validate().unwrap();
+        let mut s = setup::<2>(&scene, &method, &Physics::default(), &Limits::default(), 1).sim;
+        for _ in 0..steps {
+            s.advance().unwrap();
+        }
+        let forces = build(&s.method, &s.params, true);
+        let n = s.particles.len();
+        let mut out = Vec::new();
+        for block in [None, Some(1), Some(7), Some(100), Some(n)] {
+            forces.evaluate_blocked(&mut s.particles, &mut s.work, &s.params, block);
+            let p = &s.particles;
+            let mut bits: Vec<u64> = p.acc.iter().flat_map(|a| a.0.map(f64::to_bits)).collect();
+            bits.extend(p.drho.iter().chain(&p.rho).chain(&p.p).map(|x| x.to_bits()));
+            bits.extend(s.work.near.iter().map(|x| x.to_bits()));
+            bits.extend(s.work.neighbours.iter().map(|&c| u64::from(c)));
+            out.push(bits);
+        }
+        out
+    }
+
+    /// Blocked pair loops give the one-sided loops' sums to the bit, for any block length:
+    /// WCSPH with Adami walls (the bench's method), dynamic boundary particles (walls with
+    /// density rates) and the report's method (summation, near-pressure, Lennard-Jones walls).
+    #[test]
+    fn blocked_pair_loops_give_the_one_sided_sums() {
+        let wcsph = "kernel = \"wendland_c2\"\nh_factor = 1.3\ndensity = \"continuity\"\n\
+                     density_diffusion = { molteni_colagrossi2009 = { delta = 0.1 } }\n\
+                     viscosity = { monaghan1992 = { alpha = 0.01 } }\nintegrator = \"symplectic\"";
+        let dynamic = format!("{wcsph}\nboundary = \"crespo2007\"");
+        let report = "kernel = \"poly6\"\nh_factor = 3.2\ndensity = \"summation\"\n\
+                      eos = { linear = { k = 2e-3 } }\n\
+                      pressure = { clavet2005 = { k_near = 1e-10 } }\n\
+                      viscosity = { clavet2005 = { sigma = 4e-3, beta = 0.0 } }\n\
+                      boundary = { liu2003 = { d = 100.0 } }\nintegrator = \"forward_euler\"\n\
+                      time_step = { fixed = { dt = 1e-4 } }";
+        for method in [wcsph, &dynamic, report] {
+            let all = sums(method, 30);
+            for (k, other) in all.iter().enumerate().skip(1) {
+                assert!(
+                    all[0] == *other,
+                    "{method}: blocks #{k} differ from one-sided"
+                );
+            }
         }
     }
 }

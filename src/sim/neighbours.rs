@@ -318,9 +318,11 @@ impl<const D: usize> CellGrid<D> {
 pub struct NeighbourList<const D: usize> {
     radius2: f64,
     rebuild2: f64,
-    /// `start[i]..start[i + 1]` are particle `i`'s words.
+    /// Where particle `i`'s words begin in its block's words (they end where the next
+    /// particle's begin, or at the end of the block).
     start: Vec<u32>,
-    words: Vec<u16>,
+    /// The words of each block of [`LIST_BLOCK`] consecutive particles.
+    blocks: Vec<Vec<u16>>,
     /// Positions at the last build.
     built_at: Vec<Vector<D>>,
     shifts: Vec<Vector<D>>,
@@ -348,6 +350,8 @@ const CODE_BITS: u32 = 5;
 const INDEX_MASK: u32 = (1 << (32 - CODE_BITS)) - 1;
 /// Words of a segment header: the packed first index (two words) and the entry count.
 const HEADER: usize = 3;
+/// Particles whose lists one buffer of words holds (and one worker builds at a time).
+const LIST_BLOCK: usize = 1024;
 
 impl<const D: usize> NeighbourList<D> {
     /// Lists for interactions up to `radius` with a skin of `skin` (m); the grid must have
@@ -357,7 +361,7 @@ impl<const D: usize> NeighbourList<D> {
             radius2: radius * radius,
             rebuild2: 0.25 * skin * skin,
             start: Vec::new(),
-            words: Vec::new(),
+            blocks: Vec::new(),
             built_at: Vec::new(),
             shifts: (0..3usize.pow(D as u32))
                 .map(|c| grid.image_shift(c))
@@ -401,8 +405,9 @@ impl<const D: usize> NeighbourList<D> {
     /// Rebuilds the lists when they are stale: sorts the particles by cell and records, for
     /// each, the particles within the radius plus the skin (for a wall particle, only the
     /// fluid ones when `walls` is [`WallLists::FluidOnly`]). Returns true when it rebuilt.
-    /// The word buffer grows to 1/64 over what a build needs, so that small growths reuse
-    /// it; it never shrinks (a warm step allocates nothing).
+    /// The lists are encoded in one scan of the grid, each block of [`LIST_BLOCK`] particles
+    /// into its own buffer of words; a buffer that grows is left 1/64 over what the build
+    /// needs, so that small growths reuse it (a warm step allocates nothing).
     pub fn update(
         &mut self,
         grid: &mut CellGrid<D>,
@@ -422,26 +427,36 @@ impl<const D: usize> NeighbourList<D> {
             n <= INDEX_MASK as usize,
             "too many particles for the neighbour lists"
         );
-        // Words per particle into start[i + 1], then their running sum.
+        // One pass: each block's lists are encoded into its own buffer as the grid finds them.
+        let blocks = n.div_ceil(LIST_BLOCK);
+        if self.blocks.len() < blocks {
+            self.blocks.resize_with(blocks, Vec::new);
+        }
         self.start.clear();
-        self.start.resize(n + 1, 0);
-        self.start[1..]
-            .par_iter_mut()
+        self.start.resize(n, 0);
+        self.start
+            .par_chunks_mut(LIST_BLOCK)
+            .zip(self.blocks.par_iter_mut())
             .enumerate()
-            .with_min_len(super::MIN_CHUNK)
-            .for_each(|(i, c)| *c = encode(grid, pos, kind, i, |_, _| {}) as u32);
-        let mut total = 0u64;
-        for c in &mut self.start[1..] {
-            total += u64::from(*c);
-            *c = u32::try_from(total).expect("neighbour list words fit in 32 bits");
-        }
-        let total = total as usize;
-        self.words.clear();
-        if self.words.capacity() < total {
-            self.words.reserve_exact(total + total / 64);
-        }
-        self.words.resize(total, 0);
-        fill(grid, pos, kind, &self.start, 0, n, &mut self.words);
+            .for_each(|(b, (start, words))| {
+                let capacity = words.capacity();
+                words.clear();
+                for (s, i) in start.iter_mut().zip(b * LIST_BLOCK..) {
+                    let base = words.len();
+                    *s = base as u32;
+                    encode(grid, pos, kind, i, |k, w| {
+                        if base + k >= words.len() {
+                            words.resize(base + k + 1, 0);
+                        }
+                        words[base + k] = w;
+                    });
+                }
+                if words.capacity() != capacity {
+                    // Grown: keep 1/64 over what this build needs, so small growths reuse it.
+                    let len = words.len();
+                    words.shrink_to(len + len / 64);
+                }
+            });
         self.built_at.clear();
         self.built_at.extend_from_slice(pos);
         self.builds += 1;
@@ -452,8 +467,22 @@ impl<const D: usize> NeighbourList<D> {
     /// positions of the last build).
     pub fn heap_bytes(&self) -> usize {
         4 * self.start.len()
-            + 2 * self.words.len()
+            + 2 * self.blocks.iter().map(Vec::len).sum::<usize>()
             + std::mem::size_of_val(self.built_at.as_slice())
+    }
+
+    /// Particle `i`'s words.
+    #[inline(always)]
+    fn words(&self, i: usize) -> &[u16] {
+        let block = &self.blocks[i / LIST_BLOCK];
+        let a = self.start[i] as usize;
+        let next = i + 1;
+        let b = if next % LIST_BLOCK == 0 || next == self.start.len() {
+            block.len()
+        } else {
+            self.start[next] as usize
+        };
+        &block[a..b]
     }
 
     /// Calls `f(j, r_ij, r_ij^2)` for every particle `j` (including `i` itself) within the
@@ -468,14 +497,15 @@ impl<const D: usize> NeighbourList<D> {
         mut f: F,
     ) {
         let xi = pos[i];
-        let (mut k, b) = (self.start[i] as usize, self.start[i + 1] as usize);
-        while k < b {
-            let head = u32::from(self.words[k]) | u32::from(self.words[k + 1]) << 16;
-            let count = self.words[k + 2] as usize;
+        let words = self.words(i);
+        let mut k = 0;
+        while k < words.len() {
+            let head = u32::from(words[k]) | u32::from(words[k + 1]) << 16;
+            let count = words[k + 2] as usize;
             let j0 = (head & INDEX_MASK) as usize;
             let xs = xi + self.shifts[(head >> (32 - CODE_BITS)) as usize];
             k += HEADER;
-            for &o in &self.words[k..k + count] {
+            for &o in &words[k..k + count] {
                 let j = j0 + o as usize;
                 let mut rij = xs - pos[j];
                 if self.any_periodic {
@@ -514,15 +544,16 @@ impl<const D: usize> NeighbourList<D> {
     ) {
         debug_assert!(!self.any_periodic);
         let xi = pos[i];
-        let (mut k, b) = (self.start[i] as usize, self.start[i + 1] as usize);
-        while k < b {
-            let head = u32::from(self.words[k]) | u32::from(self.words[k + 1]) << 16;
-            let count = self.words[k + 2] as usize;
+        let words = self.words(i);
+        let mut k = 0;
+        while k < words.len() {
+            let head = u32::from(words[k]) | u32::from(words[k + 1]) << 16;
+            let count = words[k + 2] as usize;
             let j0 = (head & INDEX_MASK) as usize;
             // The shift is zero without periodic axes; added as the full loop adds it.
             let xs = xi + self.shifts[(head >> (32 - CODE_BITS)) as usize];
             k += HEADER;
-            for &o in &self.words[k..k + count] {
+            for &o in &words[k..k + count] {
                 let j = j0 + o as usize;
                 if j < lo {
                     continue;
@@ -585,33 +616,6 @@ fn encode<const D: usize>(
         put(h + 2, count as u16);
     }
     k
-}
-
-/// Writes the words of particles `lo..hi` into `out` (which starts at `start[lo]`),
-/// splitting the range in two halves on separate workers down to a few hundred particles.
-fn fill<const D: usize>(
-    grid: &CellGrid<D>,
-    pos: &[Vector<D>],
-    kind: Option<&[Kind]>,
-    start: &[u32],
-    lo: usize,
-    hi: usize,
-    out: &mut [u16],
-) {
-    if hi - lo > super::MIN_CHUNK {
-        let mid = lo + (hi - lo) / 2;
-        let (left, right) = out.split_at_mut((start[mid] - start[lo]) as usize);
-        rayon::join(
-            || fill(grid, pos, kind, start, lo, mid, left),
-            || fill(grid, pos, kind, start, mid, hi, right),
-        );
-        return;
-    }
-    for i in lo..hi {
-        let a = (start[i] - start[lo]) as usize;
-        let words = &mut out[a..(start[i + 1] - start[lo]) as usize];
-        encode(grid, pos, kind, i, |k, w| words[k] = w);
-    }
 }
 
 /// The all-pairs O(N^2) search: for each particle, the sorted indices of every particle

@@ -61,6 +61,7 @@ fn effective_viscosity<const D: usize, M: ViscousForce<D>>(method: &M) -> f64 {
     let kind = vec![Kind::fluid(0); count];
     let fields = Fields {
         mass: &ones,
+        inv_mass: &ones,
         rho: &ones,
         p: &zeros,
         kind: &kind,

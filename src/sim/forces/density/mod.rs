@@ -26,21 +26,24 @@ pub trait DensityMethod<const D: usize>: Check + Send + Sync {
 /// Sums the density of every fluid particle, `ρ_i = M::density(m_i, Σ_j M::term(m_j, W_ij))`,
 /// self term included (nothing for a rate method), and in the same neighbour loop, when
 /// `near_coef` is `Some(c)`, the near-pressure `near_i = c m_i Σ_j W_ij^2` of the pressure
-/// force (zero for wall particles).
+/// force (zero for wall particles). With `block`, over blocks of that many consecutive
+/// particles, each pair inside a block computed once (where the lists are
+/// [`crate::sim::neighbours::NeighbourList::ascending_symmetric`]; the same sums to the bit,
+/// see `summation_block`); with `None`, every pair from both of its sides.
 pub fn summation_pass<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
     k: &K,
     sph: &SphNeighbours<'_, D>,
     rho: &mut [f64],
     near: &mut [f64],
     near_coef: Option<f64>,
+    block: Option<usize>,
 ) {
     if M::RATE && near_coef.is_none() {
         return;
     }
-    if sph.list.ascending_symmetric() {
-        // Blocks of consecutive particles, each pair inside a block computed once; the sums
-        // do not depend on the blocks (see `summation_block`).
-        let len = crate::sim::parallel::pair_block_len(rho.len());
+    if let Some(len) = block.filter(|_| sph.list.ascending_symmetric()) {
+        // Each pair inside a block computed once; the sums do not depend on the blocks (see
+        // `summation_block`).
         rho.par_chunks_mut(len)
             .zip(near.par_chunks_mut(len))
             .enumerate()
