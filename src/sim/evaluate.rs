@@ -1,6 +1,8 @@
 //! The evaluation of (weakly compressible) SPH at the current positions and velocities: the
 //! neighbour lists (rebuilt when stale), density by summation, pressure from the equation of state, wall state, then one
-//! fused pair loop for accelerations and density rates.
+//! fused pair loop for accelerations and density rates. Both pair loops compute each pair
+//! inside a block of consecutive particles once and give the one-sided loops' sums to the bit
+//! (see `PairLoop::block`).
 //!
 //! The evaluation is built once per simulation ([`build`]) as a [`Forces`] value whose type
 //! names the kernel, the pressure force and the viscosity, so the pair loop is monomorphised
@@ -536,11 +538,11 @@ where
     fn block(&self, lo: usize, acc: &mut [Vector<D>], drho: &mut [f64], count: &mut [u32]) {
         let hi = lo + acc.len();
         let kind = self.f.kind;
-        for i in lo..hi {
-            let s = i - lo;
+        for (s, kind_i) in kind[lo..hi].iter().enumerate() {
+            let i = lo + s;
             acc[s] = Vector::ZERO;
             drho[s] = 0.0;
-            if kind[i].is_fluid() {
+            if kind_i.is_fluid() {
                 let own = self.own(i);
                 let (mut a, mut d, mut n) = (self.g, 0.0, 0u32);
                 self.list

@@ -309,6 +309,8 @@ impl<const D: usize> CellGrid<D> {
 /// new segment starts when the image changes, the index falls back, the offset would pass
 /// 65,535 or the count would, so any particle count up to 2^27 is stored exactly. In 3-D at
 /// 1e6 particles an entry costs 2 bytes (and 6 per segment) against 4 for a 32-bit index.
+/// The words of each block of 1,024 consecutive particles are one buffer, which one worker
+/// fills in a single scan of the grid.
 ///
 /// Each difference `r_ij = (x_i + shift) - x_j` is computed exactly as the grid computes it;
 /// a difference longer than half a period (one of the two was wrapped across a periodic side
@@ -477,7 +479,7 @@ impl<const D: usize> NeighbourList<D> {
         let block = &self.blocks[i / LIST_BLOCK];
         let a = self.start[i] as usize;
         let next = i + 1;
-        let b = if next % LIST_BLOCK == 0 || next == self.start.len() {
+        let b = if next.is_multiple_of(LIST_BLOCK) || next == self.start.len() {
             block.len()
         } else {
             self.start[next] as usize
@@ -496,16 +498,8 @@ impl<const D: usize> NeighbourList<D> {
         i: usize,
         mut f: F,
     ) {
-        let xi = pos[i];
-        let words = self.words(i);
-        let mut k = 0;
-        while k < words.len() {
-            let head = u32::from(words[k]) | u32::from(words[k + 1]) << 16;
-            let count = words[k + 2] as usize;
-            let j0 = (head & INDEX_MASK) as usize;
-            let xs = xi + self.shifts[(head >> (32 - CODE_BITS)) as usize];
-            k += HEADER;
-            for &o in &words[k..k + count] {
+        self.for_each_segment(pos[i], i, |xs, j0, offsets| {
+            for &o in offsets {
                 let j = j0 + o as usize;
                 let mut rij = xs - pos[j];
                 if self.any_periodic {
@@ -517,9 +511,35 @@ impl<const D: usize> NeighbourList<D> {
                     f(j, rij, r2);
                 }
             }
+            true
+        });
+    }
+
+    /// Calls `f(x_i + shift, j0, offsets)` for each segment of particle `i`'s list, in order,
+    /// while it returns true: the segment's neighbours are `j0 + offsets[..]`, their
+    /// differences taken from `x_i` shifted to the segment's periodic image.
+    #[inline(always)]
+    fn for_each_segment<F: FnMut(Vector<D>, usize, &[u16]) -> bool>(
+        &self,
+        xi: Vector<D>,
+        i: usize,
+        mut f: F,
+    ) {
+        let words = self.words(i);
+        let mut k = 0;
+        while k < words.len() {
+            let head = u32::from(words[k]) | u32::from(words[k + 1]) << 16;
+            let count = words[k + 2] as usize;
+            let j0 = (head & INDEX_MASK) as usize;
+            let xs = xi + self.shifts[(head >> (32 - CODE_BITS)) as usize];
+            k += HEADER;
+            if !f(xs, j0, &words[k..k + count]) {
+                return;
+            }
             k += count;
         }
     }
+
     /// True when each list holds its neighbours in increasing index and the difference of a
     /// pair seen from its other side is exactly the negated one, `x_j - x_i = -(x_i - x_j)`:
     /// so without periodic axes (the grid scans the rows of cells around a particle in
@@ -543,23 +563,15 @@ impl<const D: usize> NeighbourList<D> {
         mut f: F,
     ) {
         debug_assert!(!self.any_periodic);
-        let xi = pos[i];
-        let words = self.words(i);
-        let mut k = 0;
-        while k < words.len() {
-            let head = u32::from(words[k]) | u32::from(words[k + 1]) << 16;
-            let count = words[k + 2] as usize;
-            let j0 = (head & INDEX_MASK) as usize;
-            // The shift is zero without periodic axes; added as the full loop adds it.
-            let xs = xi + self.shifts[(head >> (32 - CODE_BITS)) as usize];
-            k += HEADER;
-            for &o in &words[k..k + count] {
+        // The shift is zero without periodic axes; added as the full loop adds it.
+        self.for_each_segment(pos[i], i, |xs, j0, offsets| {
+            for &o in offsets {
                 let j = j0 + o as usize;
                 if j < lo {
                     continue;
                 }
                 if j >= hi {
-                    return;
+                    return false;
                 }
                 let rij = xs - pos[j];
                 let r2 = rij.norm2();
@@ -567,8 +579,8 @@ impl<const D: usize> NeighbourList<D> {
                     f(j, rij, r2);
                 }
             }
-            k += count;
-        }
+            true
+        });
     }
 }
 

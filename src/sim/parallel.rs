@@ -34,11 +34,14 @@ where
 
 /// The length of the blocks of consecutive particles a pair loop that visits each pair inside
 /// a block once splits `n` particles into (the loops of [`crate::sim::evaluate`] and
-/// [`crate::sim::forces::density::summation_pass`]): about four blocks a thread, to balance
-/// the load, and no fewer than 4,096 particles, so that few pairs cross a boundary (those are
-/// computed from both sides). Those loops give the same sums for any block length.
+/// [`crate::sim::forces::density::summation_pass`]): one block on one thread; else about four
+/// blocks a thread, to balance the load, of at least 512 particles (a pair crossing a
+/// boundary is computed from both sides). Those loops give the same sums for any length.
 pub(crate) fn pair_block_len(n: usize) -> usize {
-    n.div_ceil(4 * rayon::current_num_threads()).max(4096)
+    match rayon::current_num_threads() {
+        1 => n.max(1),
+        threads => n.div_ceil(4 * threads).max(512),
+    }
 }
 
 #[cfg(test)]
