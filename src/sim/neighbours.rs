@@ -309,6 +309,8 @@ impl<const D: usize> CellGrid<D> {
 /// new segment starts when the image changes, the index falls back, the offset would pass
 /// 65,535 or the count would, so any particle count up to 2^27 is stored exactly. In 3-D at
 /// 1e6 particles an entry costs 2 bytes (and 6 per segment) against 4 for a 32-bit index.
+/// The words of each block of 1,024 consecutive particles are one buffer, which one worker
+/// fills in a single scan of the grid.
 ///
 /// Each difference `r_ij = (x_i + shift) - x_j` is computed exactly as the grid computes it;
 /// a difference longer than half a period (one of the two was wrapped across a periodic side
@@ -318,9 +320,11 @@ impl<const D: usize> CellGrid<D> {
 pub struct NeighbourList<const D: usize> {
     radius2: f64,
     rebuild2: f64,
-    /// `start[i]..start[i + 1]` are particle `i`'s words.
+    /// Where particle `i`'s words begin in its block's words (they end where the next
+    /// particle's begin, or at the end of the block).
     start: Vec<u32>,
-    words: Vec<u16>,
+    /// The words of each block of [`LIST_BLOCK`] consecutive particles.
+    blocks: Vec<Vec<u16>>,
     /// Positions at the last build.
     built_at: Vec<Vector<D>>,
     shifts: Vec<Vector<D>>,
@@ -348,6 +352,8 @@ const CODE_BITS: u32 = 5;
 const INDEX_MASK: u32 = (1 << (32 - CODE_BITS)) - 1;
 /// Words of a segment header: the packed first index (two words) and the entry count.
 const HEADER: usize = 3;
+/// Particles whose lists one buffer of words holds (and one worker builds at a time).
+const LIST_BLOCK: usize = 1024;
 
 impl<const D: usize> NeighbourList<D> {
     /// Lists for interactions up to `radius` with a skin of `skin` (m); the grid must have
@@ -357,7 +363,7 @@ impl<const D: usize> NeighbourList<D> {
             radius2: radius * radius,
             rebuild2: 0.25 * skin * skin,
             start: Vec::new(),
-            words: Vec::new(),
+            blocks: Vec::new(),
             built_at: Vec::new(),
             shifts: (0..3usize.pow(D as u32))
                 .map(|c| grid.image_shift(c))
@@ -401,8 +407,9 @@ impl<const D: usize> NeighbourList<D> {
     /// Rebuilds the lists when they are stale: sorts the particles by cell and records, for
     /// each, the particles within the radius plus the skin (for a wall particle, only the
     /// fluid ones when `walls` is [`WallLists::FluidOnly`]). Returns true when it rebuilt.
-    /// The word buffer grows to 1/64 over what a build needs, so that small growths reuse
-    /// it; it never shrinks (a warm step allocates nothing).
+    /// The lists are encoded in one scan of the grid, each block of [`LIST_BLOCK`] particles
+    /// into its own buffer of words; a buffer that grows is left 1/64 over what the build
+    /// needs, so that small growths reuse it (a warm step allocates nothing).
     pub fn update(
         &mut self,
         grid: &mut CellGrid<D>,
@@ -422,26 +429,36 @@ impl<const D: usize> NeighbourList<D> {
             n <= INDEX_MASK as usize,
             "too many particles for the neighbour lists"
         );
-        // Words per particle into start[i + 1], then their running sum.
+        // One pass: each block's lists are encoded into its own buffer as the grid finds them.
+        let blocks = n.div_ceil(LIST_BLOCK);
+        if self.blocks.len() < blocks {
+            self.blocks.resize_with(blocks, Vec::new);
+        }
         self.start.clear();
-        self.start.resize(n + 1, 0);
-        self.start[1..]
-            .par_iter_mut()
+        self.start.resize(n, 0);
+        self.start
+            .par_chunks_mut(LIST_BLOCK)
+            .zip(self.blocks.par_iter_mut())
             .enumerate()
-            .with_min_len(super::MIN_CHUNK)
-            .for_each(|(i, c)| *c = encode(grid, pos, kind, i, |_, _| {}) as u32);
-        let mut total = 0u64;
-        for c in &mut self.start[1..] {
-            total += u64::from(*c);
-            *c = u32::try_from(total).expect("neighbour list words fit in 32 bits");
-        }
-        let total = total as usize;
-        self.words.clear();
-        if self.words.capacity() < total {
-            self.words.reserve_exact(total + total / 64);
-        }
-        self.words.resize(total, 0);
-        fill(grid, pos, kind, &self.start, 0, n, &mut self.words);
+            .for_each(|(b, (start, words))| {
+                let capacity = words.capacity();
+                words.clear();
+                for (s, i) in start.iter_mut().zip(b * LIST_BLOCK..) {
+                    let base = words.len();
+                    *s = base as u32;
+                    encode(grid, pos, kind, i, |k, w| {
+                        if base + k >= words.len() {
+                            words.resize(base + k + 1, 0);
+                        }
+                        words[base + k] = w;
+                    });
+                }
+                if words.capacity() != capacity {
+                    // Grown: keep 1/64 over what this build needs, so small growths reuse it.
+                    let len = words.len();
+                    words.shrink_to(len + len / 64);
+                }
+            });
         self.built_at.clear();
         self.built_at.extend_from_slice(pos);
         self.builds += 1;
@@ -452,8 +469,22 @@ impl<const D: usize> NeighbourList<D> {
     /// positions of the last build).
     pub fn heap_bytes(&self) -> usize {
         4 * self.start.len()
-            + 2 * self.words.len()
+            + 2 * self.blocks.iter().map(Vec::len).sum::<usize>()
             + std::mem::size_of_val(self.built_at.as_slice())
+    }
+
+    /// Particle `i`'s words.
+    #[inline(always)]
+    fn words(&self, i: usize) -> &[u16] {
+        let block = &self.blocks[i / LIST_BLOCK];
+        let a = self.start[i] as usize;
+        let next = i + 1;
+        let b = if next.is_multiple_of(LIST_BLOCK) || next == self.start.len() {
+            block.len()
+        } else {
+            self.start[next] as usize
+        };
+        &block[a..b]
     }
 
     /// Calls `f(j, r_ij, r_ij^2)` for every particle `j` (including `i` itself) within the
@@ -467,15 +498,8 @@ impl<const D: usize> NeighbourList<D> {
         i: usize,
         mut f: F,
     ) {
-        let xi = pos[i];
-        let (mut k, b) = (self.start[i] as usize, self.start[i + 1] as usize);
-        while k < b {
-            let head = u32::from(self.words[k]) | u32::from(self.words[k + 1]) << 16;
-            let count = self.words[k + 2] as usize;
-            let j0 = (head & INDEX_MASK) as usize;
-            let xs = xi + self.shifts[(head >> (32 - CODE_BITS)) as usize];
-            k += HEADER;
-            for &o in &self.words[k..k + count] {
+        self.for_each_segment(pos[i], i, |xs, j0, offsets| {
+            for &o in offsets {
                 let j = j0 + o as usize;
                 let mut rij = xs - pos[j];
                 if self.any_periodic {
@@ -487,8 +511,76 @@ impl<const D: usize> NeighbourList<D> {
                     f(j, rij, r2);
                 }
             }
+            true
+        });
+    }
+
+    /// Calls `f(x_i + shift, j0, offsets)` for each segment of particle `i`'s list, in order,
+    /// while it returns true: the segment's neighbours are `j0 + offsets[..]`, their
+    /// differences taken from `x_i` shifted to the segment's periodic image.
+    #[inline(always)]
+    fn for_each_segment<F: FnMut(Vector<D>, usize, &[u16]) -> bool>(
+        &self,
+        xi: Vector<D>,
+        i: usize,
+        mut f: F,
+    ) {
+        let words = self.words(i);
+        let mut k = 0;
+        while k < words.len() {
+            let head = u32::from(words[k]) | u32::from(words[k + 1]) << 16;
+            let count = words[k + 2] as usize;
+            let j0 = (head & INDEX_MASK) as usize;
+            let xs = xi + self.shifts[(head >> (32 - CODE_BITS)) as usize];
+            k += HEADER;
+            if !f(xs, j0, &words[k..k + count]) {
+                return;
+            }
             k += count;
         }
+    }
+
+    /// True when each list holds its neighbours in increasing index and the difference of a
+    /// pair seen from its other side is exactly the negated one, `x_j - x_i = -(x_i - x_j)`:
+    /// so without periodic axes (the grid scans the rows of cells around a particle in
+    /// increasing index, and no image shift or nearest-image correction enters a difference).
+    /// The condition of [`NeighbourList::for_each_neighbour_between`] and of the pair loops
+    /// that visit each pair once.
+    pub fn ascending_symmetric(&self) -> bool {
+        !self.any_periodic
+    }
+
+    /// [`NeighbourList::for_each_neighbour`] restricted to the neighbours `j` in `lo..hi`:
+    /// the others are passed over before their position is read. Only for lists that are
+    /// [`NeighbourList::ascending_symmetric`] (it stops at the first `j >= hi`).
+    #[inline(always)]
+    pub fn for_each_neighbour_between<F: FnMut(usize, Vector<D>, f64)>(
+        &self,
+        pos: &[Vector<D>],
+        i: usize,
+        lo: usize,
+        hi: usize,
+        mut f: F,
+    ) {
+        debug_assert!(!self.any_periodic);
+        // The shift is zero without periodic axes; added as the full loop adds it.
+        self.for_each_segment(pos[i], i, |xs, j0, offsets| {
+            for &o in offsets {
+                let j = j0 + o as usize;
+                if j < lo {
+                    continue;
+                }
+                if j >= hi {
+                    return false;
+                }
+                let rij = xs - pos[j];
+                let r2 = rij.norm2();
+                if r2 < self.radius2 {
+                    f(j, rij, r2);
+                }
+            }
+            true
+        });
     }
 }
 
@@ -536,33 +628,6 @@ fn encode<const D: usize>(
         put(h + 2, count as u16);
     }
     k
-}
-
-/// Writes the words of particles `lo..hi` into `out` (which starts at `start[lo]`),
-/// splitting the range in two halves on separate workers down to a few hundred particles.
-fn fill<const D: usize>(
-    grid: &CellGrid<D>,
-    pos: &[Vector<D>],
-    kind: Option<&[Kind]>,
-    start: &[u32],
-    lo: usize,
-    hi: usize,
-    out: &mut [u16],
-) {
-    if hi - lo > super::MIN_CHUNK {
-        let mid = lo + (hi - lo) / 2;
-        let (left, right) = out.split_at_mut((start[mid] - start[lo]) as usize);
-        rayon::join(
-            || fill(grid, pos, kind, start, lo, mid, left),
-            || fill(grid, pos, kind, start, mid, hi, right),
-        );
-        return;
-    }
-    for i in lo..hi {
-        let a = (start[i] - start[lo]) as usize;
-        let words = &mut out[a..(start[i + 1] - start[lo]) as usize];
-        encode(grid, pos, kind, i, |k, w| words[k] = w);
-    }
 }
 
 /// The all-pairs O(N^2) search: for each particle, the sorted indices of every particle
