@@ -149,9 +149,17 @@ fn bench_case_runs_only_the_named_cases_and_refuses_unknown_ones() {
     );
     let (_, header, rows) = read_bench(&out);
     let cases: Vec<&String> = rows.iter().map(|r| &r[col(&header, "case")]).collect();
-    assert_eq!(cases, ["search", "search", "standard", "standard"], "{log}");
+    assert_eq!(
+        cases,
+        ["search", "search", "standard", "standard", "standard"],
+        "{log}"
+    );
     let methods: Vec<&String> = rows.iter().map(|r| &r[col(&header, "method")]).collect();
-    assert_eq!(&methods[2..], ["wcsph", "dfsph"], "{log}");
+    assert_eq!(
+        &methods[2..],
+        ["wcsph", "dfsph", "dfsph_peer_tolerance"],
+        "{log}"
+    );
     let refused = expect_exit(&dir, &["bench", "--case", "scalling"], 2);
     assert!(
         refused.contains("scalling") && refused.contains("stokes"),
