@@ -294,18 +294,28 @@ pub struct StokesCost {
 /// vrms of van Keken case 1a at t = 0 by linear theory (`analysis/van_keken_linear.py`).
 const VRMS_LINEAR: f64 = 1.853027e-4;
 
+/// The DFSPH dam-break definition with the `[method.dfsph]` table `$dfsph` (an inline TOML
+/// table): [`DFSPH`] and [`DFSPH_PEER_TOLERANCE`] differ in their tolerances only.
+macro_rules! dfsph_dam_break {
+    ($dfsph:literal) => {
+        concat!(
+            "integrator = \"dfsph\"\n",
+            "h_factor = 1.0\n",
+            "viscosity = \"morris1997\"\n",
+            "time_step = { cfl = { courant = 0.6, max_dt = 0.002 } }\n",
+            "dfsph = ",
+            $dfsph,
+            "\n"
+        )
+    };
+}
+
 /// DFSPH as `validation/dam_break.toml` runs it: the default tolerances, a support of two
 /// spacings (`h = dx`, as SPlisHSPlasH's), Courant number 0.6, steps of at most 2 ms, the
 /// Chebyshev acceleration tuned for this case (spectral radius 0.98, docs/dfsph.md) and
 /// Morris et al.'s (1997) explicit viscosity with no-slip walls, at [`DFSPH_PHYSICS`]'s
 /// viscosity.
-pub const DFSPH: &str = r#"
-integrator = "dfsph"
-h_factor = 1.0
-viscosity = "morris1997"
-time_step = { cfl = { courant = 0.6, max_dt = 0.002 } }
-dfsph = { spectral_radius = 0.98 }
-"#;
+pub const DFSPH: &str = dfsph_dam_break!("{ spectral_radius = 0.98 }");
 
 /// The physics of the DFSPH dam break (`validation/dam_break.toml`'s `dfsph` variant and
 /// the `dfsph` row of the standard case): a kinematic viscosity of 1e-3 m²/s, the
@@ -316,17 +326,14 @@ dfsph = { spectral_radius = 0.98 }
 pub const DFSPH_PHYSICS: &str = "viscosity = 1e-3";
 
 /// [`DFSPH`] at the peer's tolerances: SPlisHSPlasH 2.19's own 2-D dam-break scene
-/// (`DamBreakModel_2D.json`, the scene of the comparison in docs/dfsph.md) stops its density solve at a
-/// mean compression of 0.1 % (`maxError = 0.1`, in per cent) and its divergence-free solve
-/// at 0.1 % (`maxErrorV`); [`Dfsph`](crate::sim::dfsph::Dfsph)'s defaults are 0.01 % and
-/// 0.1 %. The row `dfsph_peer_tolerance` compares the two codes at the same accuracy.
-pub const DFSPH_PEER_TOLERANCE: &str = r#"
-integrator = "dfsph"
-h_factor = 1.0
-viscosity = "morris1997"
-time_step = { cfl = { courant = 0.6, max_dt = 0.002 } }
-dfsph = { spectral_radius = 0.98, density_tolerance = 1e-3, divergence_tolerance = 1e-3 }
-"#;
+/// (`DamBreakModel_2D.json`, the scene of the comparison in docs/dfsph.md) stops its density
+/// solve at a mean compression of 0.1 % (`maxError = 0.1`, in per cent) and its
+/// divergence-free solve at 0.1 % (`maxErrorV`); [`Dfsph`](crate::sim::dfsph::Dfsph)'s
+/// defaults are 0.01 % and 0.1 %. The row `dfsph_peer_tolerance` compares the two codes at
+/// the same accuracy.
+pub const DFSPH_PEER_TOLERANCE: &str = dfsph_dam_break!(
+    "{ spectral_radius = 0.98, density_tolerance = 1e-3, divergence_tolerance = 1e-3 }"
+);
 
 const WCSPH: &str = r#"
 kernel = "wendland_c2"

@@ -124,8 +124,9 @@ fn summation_block<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
     }
     for i in lo..hi {
         let own = i - lo;
+        let fluid_i = fluid(i);
         let (mut s, mut s2) = (0.0, 0.0);
-        if fluid(i) {
+        if fluid_i {
             if !M::RATE {
                 s = rho[own];
             }
@@ -134,9 +135,8 @@ fn summation_block<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
             }
         }
         // A wall particle only adds its terms to the fluid sums above it in the block.
-        let (fluid_i, counts_i) = (fluid(i), sph.counts(i));
         let upto = if fluid_i { usize::MAX } else { hi };
-        if counts_i {
+        if sph.counts(i) {
             sph.list
                 .for_each_neighbour_between(sph.pos, i, i, upto, |j, _, r2| {
                     let push = j != i && j < hi && fluid(j);
@@ -153,7 +153,7 @@ fn summation_block<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
                     }
                 });
         }
-        if fluid(i) && !M::RATE {
+        if fluid_i && !M::RATE {
             rho[own] = M::density(sph.mass[i], s);
         }
         if let Some(c) = near_coef {
