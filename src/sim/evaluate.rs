@@ -455,6 +455,48 @@ where
         }
     }
 
+    /// The pair's terms added to fluid particle `i`'s density rate `d_i` and acceleration
+    /// `a_i` and to fluid particle `pair.j`'s `d_j` and `a_j`: to the bit [`PairLoop::add`]
+    /// for `i` and for the reversed pair for `j`, with what the two sides share computed once.
+    #[inline(always)]
+    fn add_both(
+        &self,
+        (i, own_i): (usize, &(P::Own, V::Own)),
+        own_j: &(P::Own, V::Own),
+        pair: &Pair<D>,
+        (a_i, d_i): (&mut Vector<D>, &mut f64),
+        (a_j, d_j): (&mut Vector<D>, &mut f64),
+    ) {
+        let (f, j) = (&self.f, pair.j);
+        if self.continuity {
+            let (ci, cj) = continuity::rates(
+                (f.rho[i], f.vol[i]),
+                (f.rho[j], f.vol[j]),
+                pair.vij,
+                pair.grad,
+            );
+            *d_i += ci;
+            *d_j += cj;
+            if let Some(dhc) = self.delta_h_c0 {
+                if f.kind[i] == f.kind[j] {
+                    let (rdg, inv) = (pair.r_dot_grad, pair.inv_r2_eta2);
+                    *d_i +=
+                        molteni_colagrossi2009::rate(dhc, f.rho[i], f.rho[j], f.vol[j], rdg, inv);
+                    *d_j +=
+                        molteni_colagrossi2009::rate(dhc, f.rho[j], f.rho[i], f.vol[i], rdg, inv);
+                }
+            }
+        }
+        let (pi, pj) = P::accel_both(self.pressure, &own_i.0, &own_j.0, f, pair, i);
+        *a_i += pi;
+        *a_j += pj;
+        if V::ACTIVE {
+            let (vi, vj) = V::accel_both(self.viscosity, &own_i.1, &own_j.1, f, pair, i);
+            *a_i += vi;
+            *a_j += vj;
+        }
+    }
+
     /// Neighbour `j`'s terms in fluid particle `i`'s sums (`n` counts the SPH neighbours):
     /// nothing for `i` itself or a coincident particle; the Lennard-Jones push of a wall
     /// particle when walls take no part in SPH sums.
@@ -584,10 +626,15 @@ where
                     if j < hi && r2 != 0.0 && kind[j].is_fluid() {
                         n += 1;
                         let pair = self.pair(i, j, rij, r2);
-                        self.add(i, &own, &pair, &mut a, &mut d);
                         let t = j - lo;
                         let own_j = self.own(j);
-                        self.add(j, &own_j, &pair.reversed(i), &mut acc[t], &mut drho[t]);
+                        self.add_both(
+                            (i, &own),
+                            &own_j,
+                            &pair,
+                            (&mut a, &mut d),
+                            (&mut acc[t], &mut drho[t]),
+                        );
                         count[t] += 1;
                     } else {
                         self.neighbour(i, &own, j, rij, r2, &mut a, &mut d, &mut n);

@@ -23,3 +23,16 @@ impl<const D: usize> DensityMethod<D> for Continuity {
 pub fn rate<const D: usize>(rho_i: f64, vol_j: f64, vij: Vector<D>, grad: Vector<D>) -> f64 {
     rho_i * vol_j * vij.dot(grad)
 }
+
+/// The pair's terms of `i` and of `j`: [`rate`] from both sides, to the bit, with
+/// `v_ij · ∇_i W_ij` once (`v_ji · ∇_j W_ji` is the same product of negated factors).
+#[inline(always)]
+pub fn rates<const D: usize>(
+    (rho_i, vol_i): (f64, f64),
+    (rho_j, vol_j): (f64, f64),
+    vij: Vector<D>,
+    grad: Vector<D>,
+) -> (f64, f64) {
+    let v_dot_grad = vij.dot(grad);
+    (rho_i * vol_j * v_dot_grad, rho_j * vol_i * v_dot_grad)
+}

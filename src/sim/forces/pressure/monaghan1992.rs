@@ -30,4 +30,22 @@ impl<const D: usize> PressureForce<D> for Monaghan1992 {
         let j = pair.j;
         pair.grad * (-f.mass[j] * (p_rho2_i + f.p_rho2[j]))
     }
+
+    /// `p_i/ρ_i^2 + p_j/ρ_j^2` once: IEEE addition commutes, and `∇_j W_ji = -∇_i W_ij`
+    /// exactly, so `j`'s term is the one its own side computes.
+    #[inline(always)]
+    fn accel_both(
+        _: &(),
+        p_rho2_i: &f64,
+        p_rho2_j: &f64,
+        f: &Fields<D>,
+        pair: &Pair<D>,
+        i: usize,
+    ) -> (Vector<D>, Vector<D>) {
+        let s = p_rho2_i + p_rho2_j;
+        (
+            pair.grad * (-f.mass[pair.j] * s),
+            -pair.grad * (-f.mass[i] * s),
+        )
+    }
 }

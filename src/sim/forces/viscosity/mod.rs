@@ -22,6 +22,25 @@ pub trait ViscousForce<const D: usize>: Check + Send + Sync + 'static {
     fn own(ready: &Self::Ready, i: usize, f: &Fields<D>) -> Self::Own;
     /// The acceleration of `i` from the pair.
     fn accel(ready: &Self::Ready, own: &Self::Own, f: &Fields<D>, pair: &Pair<D>) -> Vector<D>;
+    /// The accelerations of `i` and of its neighbour `pair.j` from the pair, for a pair loop
+    /// that computes each pair once: `j`'s is, to the bit, [`ViscousForce::accel`] of the pair
+    /// seen from `j` ([`Pair::reversed`]) with `j`'s own quantities. By default the two calls;
+    /// a term that is a factor symmetric in `i` and `j` times `∇_i W_ij` overrides it to
+    /// compute the factor once.
+    #[inline(always)]
+    fn accel_both(
+        ready: &Self::Ready,
+        own_i: &Self::Own,
+        own_j: &Self::Own,
+        f: &Fields<D>,
+        pair: &Pair<D>,
+        i: usize,
+    ) -> (Vector<D>, Vector<D>) {
+        (
+            Self::accel(ready, own_i, f, pair),
+            Self::accel(ready, own_j, f, &pair.reversed(i)),
+        )
+    }
 }
 
 method_family! {

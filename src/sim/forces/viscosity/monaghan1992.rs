@@ -55,13 +55,42 @@ impl<const D: usize> ViscousForce<D> for Monaghan1992 {
 
     #[inline(always)]
     fn accel(ready: &Ready, rho_i: &f64, f: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
+        match ready.pi(*rho_i, f.rho[pair.j], pair) {
+            Some(pi) => pair.grad * (-f.mass[pair.j] * pi),
+            None => Vector::ZERO,
+        }
+    }
+
+    /// `Π_ij` once: it is symmetric to the bit (`v_ji·r_ji` is `v_ij·r_ij`, IEEE addition
+    /// commutes), and `∇_j W_ji = -∇_i W_ij` exactly, so `j`'s term is its own side's.
+    #[inline(always)]
+    fn accel_both(
+        ready: &Ready,
+        rho_i: &f64,
+        rho_j: &f64,
+        f: &Fields<D>,
+        pair: &Pair<D>,
+        i: usize,
+    ) -> (Vector<D>, Vector<D>) {
+        match ready.pi(*rho_i, *rho_j, pair) {
+            Some(pi) => (
+                pair.grad * (-f.mass[pair.j] * pi),
+                -pair.grad * (-f.mass[i] * pi),
+            ),
+            None => (Vector::ZERO, Vector::ZERO),
+        }
+    }
+}
+
+impl Ready {
+    /// `Π_ij` of an approaching pair, `None` for a receding one.
+    #[inline(always)]
+    fn pi<const D: usize>(&self, rho_i: f64, rho_j: f64, pair: &Pair<D>) -> Option<f64> {
         let v_dot_r = pair.vij.dot(pair.rij);
         if v_dot_r >= 0.0 {
-            return Vector::ZERO;
+            return None;
         }
-        let j = pair.j;
-        let mu = ready.h * v_dot_r * pair.inv_r2_eta2;
-        let pi = (-ready.alpha * ready.c0 * mu + ready.beta * mu * mu) / (0.5 * (rho_i + f.rho[j]));
-        pair.grad * (-f.mass[j] * pi)
+        let mu = self.h * v_dot_r * pair.inv_r2_eta2;
+        Some((-self.alpha * self.c0 * mu + self.beta * mu * mu) / (0.5 * (rho_i + rho_j)))
     }
 }
