@@ -479,11 +479,15 @@ where
             *d_j += cj;
             if let Some(dhc) = self.delta_h_c0 {
                 if f.kind[i] == f.kind[j] {
-                    let (rdg, inv) = (pair.r_dot_grad, pair.inv_r2_eta2);
-                    *d_i +=
-                        molteni_colagrossi2009::rate(dhc, f.rho[i], f.rho[j], f.vol[j], rdg, inv);
-                    *d_j +=
-                        molteni_colagrossi2009::rate(dhc, f.rho[j], f.rho[i], f.vol[i], rdg, inv);
+                    let (di, dj) = molteni_colagrossi2009::rates(
+                        dhc,
+                        (f.rho[i], f.vol[i]),
+                        (f.rho[j], f.vol[j]),
+                        pair.r_dot_grad,
+                        pair.inv_r2_eta2,
+                    );
+                    *d_i += di;
+                    *d_j += dj;
                 }
             }
         }

@@ -1,7 +1,7 @@
 //! Blow-up detection. After every step the [`Monitor`] checks the state and, when it fails,
 //! returns a [`Failure`] naming the reason and the step: data for the caller, never a panic.
 
-use super::domain::{Domain, Walls};
+use super::domain::{Domain, Rectangle, Walls};
 use super::parallel;
 use super::particles::Particles;
 use super::vector::Vector;
@@ -214,6 +214,8 @@ impl fmt::Display for Failure {
 #[derive(Clone, Debug)]
 pub struct Monitor<const D: usize> {
     walls: Walls<D>,
+    /// The container polygon when it is a rectangle: the same test without its divisions.
+    rectangle: Option<Rectangle>,
     domain: Domain<D>,
     limits: Limits,
     speed_limit: f64,
@@ -233,6 +235,7 @@ impl<const D: usize> Monitor<D> {
     ) -> Self {
         let speed_limit = limits.max_speed_factor * c0;
         Monitor {
+            rectangle: walls.rectangle(),
             walls,
             domain,
             limits,
@@ -242,8 +245,12 @@ impl<const D: usize> Monitor<D> {
     }
 
     /// True when `x` lies inside the container.
+    #[inline]
     pub fn inside(&self, x: Vector<D>) -> bool {
-        self.walls.contains(x)
+        match &self.rectangle {
+            Some(r) => self.walls.within_span(x) && r.contains(x[0], x[1]),
+            None => self.walls.contains(x),
+        }
     }
 
     /// Fluid particles outside the container polygon (through or over a wall, or out of the
@@ -331,7 +338,7 @@ impl<const D: usize> Monitor<D> {
             t.n_fluid += 1;
             if !self.domain.contains(p.pos[i]) {
                 t.left += 1;
-            } else if !self.walls.contains(p.pos[i]) {
+            } else if !self.inside(p.pos[i]) {
                 t.crossed += 1;
             }
             t.vmax2 = t.vmax2.max(p.vel[i].norm2());

@@ -44,3 +44,20 @@ pub fn rate(
 ) -> f64 {
     2.0 * delta_h_c0 * (rho_i - rho_j) * r_dot_grad * inv_r2_eta2 * vol_j
 }
+
+/// The pair's terms of `i` and of `j`: [`rate`] from both sides, to the bit, with the
+/// product before `V` once. Seen from `j` it is the same product of `ρ_j - ρ_i = -(ρ_i - ρ_j)`
+/// (IEEE rounding is symmetric, so the negation carries through each product exactly). When
+/// `ρ_i = ρ_j` the two sides' zero terms may differ in sign, which changes no sum: a sum that
+/// starts at `+0` is never `-0`, and adding either zero leaves it as it is.
+#[inline(always)]
+pub fn rates(
+    delta_h_c0: f64,
+    (rho_i, vol_i): (f64, f64),
+    (rho_j, vol_j): (f64, f64),
+    r_dot_grad: f64,
+    inv_r2_eta2: f64,
+) -> (f64, f64) {
+    let s = 2.0 * delta_h_c0 * (rho_i - rho_j) * r_dot_grad * inv_r2_eta2;
+    (s * vol_j, -s * vol_i)
+}
