@@ -219,6 +219,27 @@ pub const COLUMNS: &[Column<Row>] = &[
         0,
         |r| r.memory.map(|m| m.lists),
     ),
+    number(
+        "laps",
+        "count",
+        "scaling, scaling_3d and recording cases: the laps the timed steps were split into, \
+         each timed on its own",
+        |r| r.laps.map(|l| l.count as f64),
+    ),
+    clock(fixed(
+        "lap_rate_median",
+        "particle-steps/s",
+        "the median over the laps of `n_fluid lap_steps / lap_wall_s`",
+        0,
+        |r| r.laps.map(|l| l.median),
+    )),
+    clock(fixed(
+        "lap_rate_best",
+        "particle-steps/s",
+        "the fastest lap's rate: the one least slowed by other load on a shared machine",
+        0,
+        |r| r.laps.map(|l| l.best),
+    )),
 ];
 
 /// One measured row.
@@ -257,6 +278,41 @@ pub struct Row {
     pub stokes: Option<StokesCost>,
     /// The engine's buffers, counted (`scaling` cases only).
     pub memory: Option<Accounted>,
+    /// The rates of the laps of the timed steps (`scaling` and `recording` cases only).
+    pub laps: Option<Laps>,
+}
+
+/// The timed steps of a case split into [`LAPS`] laps, each timed on its own: on a shared
+/// machine a burst of other load slows some laps and not others, so the median and the best
+/// lap tell the code's speed apart from the machine's load better than the whole.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Laps {
+    /// Laps with at least one step.
+    pub count: usize,
+    /// The median lap rate (fluid particle-steps/s; of an even count, the mean of the middle
+    /// two).
+    pub median: f64,
+    /// The fastest lap's rate (fluid particle-steps/s).
+    pub best: f64,
+}
+
+/// Laps a timed case is split into.
+pub const LAPS: u64 = 5;
+
+impl Laps {
+    /// The laps of `rates` (fluid particle-steps/s, one per lap with a step), or none.
+    fn of(mut rates: Vec<f64>) -> Option<Laps> {
+        if rates.is_empty() {
+            return None;
+        }
+        rates.sort_by(f64::total_cmp);
+        let n = rates.len();
+        Some(Laps {
+            count: n,
+            median: 0.5 * (rates[(n - 1) / 2] + rates[n / 2]),
+            best: rates[n - 1],
+        })
+    }
 }
 
 /// Bytes per particle (walls included) the engine's buffers hold, from their lengths.
@@ -445,11 +501,12 @@ fn time_steps<const D: usize>(
             .expect("recording opens")
         });
         let mut frame: Vec<[f32; D]> = Vec::new();
-        let mut run = |s: &mut setup::Setup<D>, n: u64| {
+        // Steps `n` steps; false when a blow-up ended them early (the rate is still per step
+        // taken).
+        let mut run = |s: &mut setup::Setup<D>, n: u64| -> bool {
             for _ in 0..n {
-                // A blow-up would end the case early; the rate is still per step taken.
                 if s.sim.advance().is_err() {
-                    break;
+                    return false;
                 }
                 if let Some(sink) = &sink {
                     if s.sim.step.is_multiple_of(50) {
@@ -468,12 +525,24 @@ fn time_steps<const D: usize>(
                     }
                 }
             }
+            true
         };
-        run(&mut s, warm);
+        let mut going = run(&mut s, warm);
         let (t0, step0) = (s.sim.time, s.sim.step);
-        let start = Instant::now();
-        run(&mut s, steps);
-        let wall = start.elapsed().as_secs_f64();
+        let (mut wall, mut rates) = (0.0, Vec::new());
+        for lap in 0..LAPS {
+            if !going {
+                break;
+            }
+            let (first, start) = (s.sim.step, Instant::now());
+            going = run(&mut s, steps * (lap + 1) / LAPS - steps * lap / LAPS);
+            let lap_wall = start.elapsed().as_secs_f64();
+            wall += lap_wall;
+            let lap_steps = s.sim.step - first;
+            if lap_steps > 0 {
+                rates.push(s.n_fluid as f64 * lap_steps as f64 / lap_wall.max(1e-12));
+            }
+        }
         if let Some(sink) = sink {
             let _ = sink.close();
         }
@@ -505,6 +574,7 @@ fn time_steps<const D: usize>(
                 accounted: per(all),
                 lists: per(lists),
             }),
+            laps: Laps::of(rates),
         }
     })
 }
@@ -563,6 +633,7 @@ fn standard(label: &str, definition: &str, physics: &str, spacing: f64, end: f64
             front_rms_error: rms_relative_error(&front, &reference, 3.0, 0.0).filter(|_| !failed),
             stokes: None,
             memory: None,
+            laps: None,
         }
     })
 }
@@ -627,6 +698,7 @@ fn stokes(per_height: usize) -> Row {
                 vrms0_error: vrms0 / VRMS_LINEAR - 1.0,
             }),
             memory: None,
+            laps: None,
         }
     })
 }
@@ -687,6 +759,7 @@ fn search_pair(n_fluid: usize, reps: u64) -> [Row; 2] {
             front_rms_error: None,
             stokes: None,
             memory: None,
+            laps: None,
         };
         [row("all_pairs", brute), row("cell_grid", cells)]
     })
@@ -825,18 +898,20 @@ fn write(out: &Path, rows: &[Row]) -> std::io::Result<()> {
 /// A short table of the rows for the terminal.
 pub fn table(rows: &[Row]) -> String {
     let mut s = format!(
-        "{:<10} {:>9} {:>7} {:>6} {:>14} {:>10} {:>8}\n",
-        "method", "n_fluid", "threads", "rec", "p-steps/s", "ns/p-step", "sim s/h"
+        "{:<10} {:>9} {:>7} {:>6} {:>14} {:>14} {:>10} {:>8}\n",
+        "method", "n_fluid", "threads", "rec", "p-steps/s", "best lap", "ns/p-step", "sim s/h"
     );
     for r in rows {
         let ps = r.rate();
+        let best = r.laps.map_or("-".into(), |l| format!("{:.3e}", l.best));
         s += &format!(
-            "{:<10} {:>9} {:>7} {:>6} {:>14.3e} {:>10.1} {:>8.1}\n",
+            "{:<10} {:>9} {:>7} {:>6} {:>14.3e} {:>14} {:>10.1} {:>8.1}\n",
             r.method,
             r.n_fluid,
             r.threads,
             r.recording,
             ps,
+            best,
             1e9 / ps,
             r.sim_seconds_per_hour
         );
