@@ -287,7 +287,7 @@ pub struct Row {
 /// lap tell the code's speed apart from the machine's load better than the whole.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Laps {
-    /// Laps with at least one step.
+    /// Laps with at least one step (fewer than [`LAPS`] when a blow-up ended the steps).
     pub count: usize,
     /// The median lap rate (fluid particle-steps/s; of an even count, the mean of the middle
     /// two).
@@ -527,7 +527,10 @@ fn time_steps<const D: usize>(
             }
             true
         };
-        let mut going = run(&mut s, warm);
+        // After a blow-up in the warm-up the first lap still times its one step (as a whole
+        // case timed in one piece did).
+        run(&mut s, warm);
+        let mut going = true;
         let (t0, step0) = (s.sim.time, s.sim.step);
         let (mut wall, mut rates) = (0.0, Vec::new());
         for lap in 0..LAPS {

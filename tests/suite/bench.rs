@@ -111,15 +111,19 @@ fn quick_bench_writes_every_case_with_the_machine_named() {
             let bytes: f64 = get(r, "bytes_per_particle").parse().expect("bytes");
             assert!(bytes >= 0.0, "{r:?}");
         }
-        // The timed steps in laps: the best lap at least the median, the whole rate
-        // between the slowest and the fastest lap (it is their step-weighted harmonic mean).
+        // The timed steps in laps: the best lap at least the median and the whole rate (the
+        // laps' step-weighted harmonic mean).
         let timed = ["scaling", "scaling_3d", "recording"].contains(&get(r, "case").as_str());
         if timed {
             let laps: u64 = get(r, "laps").parse().expect("laps");
             let median: f64 = get(r, "lap_rate_median").parse().expect("a median lap");
             let best: f64 = get(r, "lap_rate_best").parse().expect("a best lap");
             let rate: f64 = get(r, "particle_steps_per_s").parse().unwrap();
-            assert_eq!(laps, sphlab::bench::LAPS, "{r:?}");
+            // A blow-up (the report's method at 1e4 and more) ends the laps early.
+            assert!((1..=sphlab::bench::LAPS).contains(&laps), "{r:?}");
+            if get(r, "method") == "wcsph" {
+                assert_eq!(laps, sphlab::bench::LAPS, "{r:?}");
+            }
             assert!(median > 0.0 && best >= median && best >= rate, "{r:?}");
         } else {
             assert_eq!(get(r, "laps"), "", "{r:?}");
