@@ -121,6 +121,14 @@ impl<const D: usize> Pair<D> {
             ..*self
         }
     }
+
+    /// The terms `-m_j s ∇_i W_ij` of `i` and `-m_i s ∇_j W_ji` of `j` for a factor `s`
+    /// symmetric in `i` and `j` (the form of Monaghan's pressure and viscosity), each to the
+    /// bit its own side's (`∇_j W_ji = -∇_i W_ij` exactly).
+    #[inline(always)]
+    pub fn symmetric_terms(&self, mass: &[f64], i: usize, s: f64) -> (Vector<D>, Vector<D>) {
+        (self.grad * (-mass[self.j] * s), -self.grad * (-mass[i] * s))
+    }
 }
 
 /// Declares a method family from one registration line per method (`module::Type`): the

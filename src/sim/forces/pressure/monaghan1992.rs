@@ -42,10 +42,6 @@ impl<const D: usize> PressureForce<D> for Monaghan1992 {
         pair: &Pair<D>,
         i: usize,
     ) -> (Vector<D>, Vector<D>) {
-        let s = p_rho2_i + p_rho2_j;
-        (
-            pair.grad * (-f.mass[pair.j] * s),
-            -pair.grad * (-f.mass[i] * s),
-        )
+        pair.symmetric_terms(f.mass, i, p_rho2_i + p_rho2_j)
     }
 }

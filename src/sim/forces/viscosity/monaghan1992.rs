@@ -73,10 +73,7 @@ impl<const D: usize> ViscousForce<D> for Monaghan1992 {
         i: usize,
     ) -> (Vector<D>, Vector<D>) {
         match ready.pi(*rho_i, *rho_j, pair) {
-            Some(pi) => (
-                pair.grad * (-f.mass[pair.j] * pi),
-                -pair.grad * (-f.mass[i] * pi),
-            ),
+            Some(pi) => pair.symmetric_terms(f.mass, i, pi),
             None => (Vector::ZERO, Vector::ZERO),
         }
     }
