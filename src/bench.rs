@@ -4,6 +4,8 @@
 //! - `wcsph`: Wendland C2 (h = 1.3 dx), continuity density with δ-SPH 0.1, Tait γ = 7,
 //!   Monaghan (1992) pressure and artificial viscosity α = 0.01, Adami walls, symplectic
 //!   position Verlet, CFL 0.2;
+//! - `wcsph_f32` (in `scaling`): `wcsph` with `precision = "f32"`, the particle state and the
+//!   step's arithmetic in single precision;
 //! - `report`: the report's method (poly6 density by summation with h = 3.2 dx, linear EOS,
 //!   Clavet force with near-pressure, Clavet viscosity, Lennard-Jones walls, forward Euler at
 //!   dt = 1e-4 s) with the constants calibrated in `experiments/dam_break.toml`; it becomes
@@ -51,7 +53,8 @@ use crate::output::rerun as rr;
 use crate::physics::Physics;
 use crate::scene::Scene;
 use crate::setup;
-use crate::sim::method::Method;
+use crate::sim::evaluate::Compiled;
+use crate::sim::method::{Method, Precision};
 use crate::sim::neighbours::all_pairs;
 use crate::sim::stability::Limits;
 use crate::validation::{reference, rms_relative_error};
@@ -78,7 +81,7 @@ pub const COLUMNS: &[Column<Row>] = &[
     text(
         "method",
         "",
-        "`wcsph`, `report`, `cell_grid`, `all_pairs` or `stokes`",
+        "`wcsph`, `wcsph_f32`, `report`, `cell_grid`, `all_pairs` or `stokes`",
         |r| r.method.clone(),
     ),
     text("dim", "", "dimension", |r| r.dim.to_string()),
@@ -245,7 +248,7 @@ pub const COLUMNS: &[Column<Row>] = &[
 /// One measured row.
 #[derive(Clone, Debug)]
 pub struct Row {
-    /// Method name (`wcsph`, `report`, `cell_grid`, `all_pairs`).
+    /// Method name (`wcsph`, `wcsph_f32`, `report`, `cell_grid`, `all_pairs`).
     pub method: String,
     /// Dimension, 2 or 3.
     pub dim: usize,
@@ -465,9 +468,9 @@ pub fn cpu_model() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// Times `steps` steps of a scene in `D` dimensions after `warm` warm-up steps, optionally
-/// recording.
-fn time_steps<const D: usize>(
+/// Times `steps` steps of a scene in `D` dimensions with the particle state in `R` after
+/// `warm` warm-up steps, optionally recording.
+fn time_steps<const D: usize, R: Compiled>(
     name: &str,
     scene: &Scene,
     m: &Method,
@@ -482,7 +485,7 @@ fn time_steps<const D: usize>(
         .expect("thread pool");
     pool.install(|| {
         let rss_before = rss_mb();
-        let mut s = setup::build::<D>(scene, m, &Physics::default(), &Limits::default(), 1);
+        let mut s = setup::build_in::<D, R>(scene, m, &Physics::default(), &Limits::default(), 1);
         let sink = record.map(|path| {
             rr::RerunSink::create(
                 "sphlab/bench",
@@ -503,7 +506,7 @@ fn time_steps<const D: usize>(
         let mut frame: Vec<[f32; D]> = Vec::new();
         // Steps `n` steps; false when a blow-up ended them early (the rate is still per step
         // taken).
-        let mut run = |s: &mut setup::Setup<D>, n: u64| -> bool {
+        let mut run = |s: &mut setup::Setup<D, R>, n: u64| -> bool {
             for _ in 0..n {
                 if s.sim.advance().is_err() {
                     return false;
@@ -515,7 +518,7 @@ fn time_steps<const D: usize>(
                         frame.extend(
                             (0..p.len())
                                 .filter(|&i| p.kind[i].is_fluid())
-                                .map(|i| p.pos[i].0.map(|c| c as f32)),
+                                .map(|i| p.pos[i].0.map(|c| c.f64() as f32)),
                         );
                         let kinds = [rr::FrameKind {
                             positions: &frame,
@@ -553,7 +556,8 @@ fn time_steps<const D: usize>(
         let added = (rss_mb() - rss_before).max(0.0) * 1024.0 * 1024.0;
         let w = &s.sim.work;
         let lists = w.list.heap_bytes();
-        let buffers = 8 * (w.near.len() + w.scratch.len() + w.vol.len() + w.p_rho2.len())
+        let real = std::mem::size_of::<R>();
+        let buffers = real * (w.near.len() + w.scratch.len() + w.vol.len() + w.p_rho2.len())
             + 4 * w.neighbours.len();
         let all = s.sim.particles.heap_bytes() + w.grid.heap_bytes() + lists + buffers;
         let per = |b: usize| b as f64 / s.sim.particles.len() as f64;
@@ -793,17 +797,15 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
     let mut rows = Vec::new();
     for &n in sizes.iter().filter(|_| wanted("scaling")) {
         for threads in [1, 2] {
-            for (name, text) in [("wcsph", WCSPH), ("report", REPORT)] {
+            for (name, text) in [("wcsph", WCSPH), ("wcsph_f32", WCSPH), ("report", REPORT)] {
                 let steps = steps_for(n);
-                rows.push(time_steps::<2>(
-                    name,
-                    &dam_break(n),
-                    &method(text),
-                    threads,
-                    10,
-                    steps,
-                    None,
-                ));
+                let (scene, mut m) = (dam_break(n), method(text));
+                rows.push(if name == "wcsph_f32" {
+                    m.precision = Precision::F32;
+                    time_steps::<2, f32>(name, &scene, &m, threads, 10, steps, None)
+                } else {
+                    time_steps::<2, f64>(name, &scene, &m, threads, 10, steps, None)
+                });
                 eprintln!("bench: {name} n={n} threads={threads} done");
             }
         }
@@ -817,7 +819,7 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
     };
     for &n in sizes_3d.iter().filter(|_| wanted("scaling_3d")) {
         for threads in [1, 2] {
-            let mut row = time_steps::<3>(
+            let mut row = time_steps::<3, f64>(
                 "wcsph",
                 &dam_break_3d(n),
                 &method(WCSPH),
@@ -842,7 +844,7 @@ pub fn run(out: &Path, quick: bool, cases: &[String]) -> std::io::Result<Vec<Row
         // Off and on twice, alternating, so a change in the machine's load shows as a
         // difference between the two pairs rather than as recording overhead.
         for record in [None, Some(tmp.as_path()), None, Some(tmp.as_path())] {
-            let mut row = time_steps::<2>(
+            let mut row = time_steps::<2, f64>(
                 "wcsph",
                 &dam_break(rec_n),
                 &method(WCSPH),

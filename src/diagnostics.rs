@@ -18,6 +18,7 @@
 use crate::output::csv::{clock, number, Column};
 use crate::scene::{Probe, TaylorGreen};
 use crate::sim::kernel::{Kernel, WendlandC2};
+use crate::sim::real::Real;
 use crate::sim::step::Simulation;
 use crate::sim::vector::Vector;
 
@@ -394,8 +395,8 @@ pub const COLUMNS: &[Column<Diagnostics>] = &[
 /// The median over the lattice planes across the breadth (axis 2; plane `round((z - z_min)
 /// / dx)`, `z_min` the lowest fluid `z`) of each plane's largest `x` of the fluid inside the
 /// tank; the mean of the two middle planes' for an even count. Zero without fluid.
-fn median_plane_front<const D: usize>(sim: &Simulation<D>, dx: f64) -> f64 {
-    let p = &sim.particles;
+fn median_plane_front<const D: usize, R: Real>(sim: &Simulation<D, R>, dx: f64) -> f64 {
+    let p = sim.state_f64();
     let inside = |i: usize| p.kind[i].is_fluid() && sim.monitor.inside(p.pos[i]);
     let z_min = (0..p.len())
         .filter(|&i| inside(i))
@@ -423,8 +424,8 @@ fn median_plane_front<const D: usize>(sim: &Simulation<D>, dx: f64) -> f64 {
 }
 
 /// Measures the state of `sim`.
-pub fn measure<const D: usize>(sim: &Simulation<D>, probe: &Probe) -> Diagnostics {
-    let p = &sim.particles;
+pub fn measure<const D: usize, R: Real>(sim: &Simulation<D, R>, probe: &Probe) -> Diagnostics {
+    let p = sim.state_f64();
     let rest = &sim.params.rest_density;
     let g = sim.params.gravity;
     let mut d = Diagnostics {
@@ -469,7 +470,7 @@ pub fn measure<const D: usize>(sim: &Simulation<D>, probe: &Probe) -> Diagnostic
     if n > 0 {
         d.mean_density = rho_sum / n as f64;
         d.mean_density_error = err_sum / n as f64;
-        d.leaked_fraction = sim.monitor.leaked(p) as f64 / n as f64;
+        d.leaked_fraction = sim.monitor.leaked(&*p) as f64 / n as f64;
     }
     d.max_speed = v2max.sqrt();
     match *probe {
@@ -605,8 +606,8 @@ fn extents<const D: usize>([width, breadth]: [f64; 2]) -> Vec<f64> {
     }
 }
 
-fn interface<const D: usize>(
-    sim: &Simulation<D>,
+fn interface<const D: usize, R: Real>(
+    sim: &Simulation<D, R>,
     y0: f64,
     bin: f64,
     floor: [f64; 2],
@@ -618,7 +619,7 @@ fn interface<const D: usize>(
     let floor = extents::<D>(floor);
     let norm = floor.iter().product::<f64>() / if kz != 0.0 { 4.0 } else { 2.0 };
     let mut moment = 0.0;
-    let p = &sim.particles;
+    let p = sim.state_f64();
     let origin = [sim.domain.lo[0].max(0.0), sim.domain.lo[D - 1].max(0.0)];
     let columns = Columns::new(origin, bin, &floor, |e| (e / bin).ceil() as usize);
     let mut top = vec![f64::NEG_INFINITY; columns.len()];
@@ -667,12 +668,12 @@ const COLOUR_SAMPLES: f64 = 4.0;
 /// The heavy fluid's colour field on the vertical line through `axis` (its height
 /// ignored), sampled every `dx / COLOUR_SAMPLES` from the floor of the domain (or 0) to
 /// `top`: `(y, c)` at each sample with fluid within the kernel's radius, in order of height.
-fn colour_profile<const D: usize>(
-    sim: &Simulation<D>,
+fn colour_profile<const D: usize, R: Real>(
+    sim: &Simulation<D, R>,
     axis: Vector<D>,
     top: f64,
 ) -> Vec<(f64, f64)> {
-    let p = &sim.particles;
+    let p = sim.state_f64();
     let dx = sim.params.spacing;
     let (radius, step) = (COLOUR_RADIUS * dx, dx / COLOUR_SAMPLES);
     // Support `2h = radius`; its normalisation cancels in the ratio.
@@ -717,7 +718,7 @@ fn half_way((ya, ca): (f64, f64), (yb, cb): (f64, f64)) -> f64 {
 
 /// `bubble_axis` and `spike_axis`: where the colour field is one half on the lines through
 /// the crest (`x = 0`) and the trough (`x = π/k_x`) of the seeded mode, at `z = 0` in 3-D.
-fn axes<const D: usize>(sim: &Simulation<D>, kx: f64, top: f64, d: &mut Diagnostics) {
+fn axes<const D: usize, R: Real>(sim: &Simulation<D, R>, kx: f64, top: f64, d: &mut Diagnostics) {
     let mut crest = sim.domain.lo;
     for a in 0..D {
         crest[a] = crest[a].max(0.0);
@@ -744,8 +745,13 @@ fn axes<const D: usize>(sim: &Simulation<D>, kx: f64, top: f64, d: &mut Diagnost
         });
 }
 
-fn surface<const D: usize>(sim: &Simulation<D>, bin: f64, floor: [f64; 2], d: &mut Diagnostics) {
-    let p = &sim.particles;
+fn surface<const D: usize, R: Real>(
+    sim: &Simulation<D, R>,
+    bin: f64,
+    floor: [f64; 2],
+    d: &mut Diagnostics,
+) {
+    let p = sim.state_f64();
     let columns = Columns::new([0.0, 0.0], bin, &extents::<D>(floor), |e| {
         (e / bin).round() as usize
     });

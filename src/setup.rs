@@ -4,16 +4,18 @@
 use crate::physics::Physics;
 use crate::scene::{Built, Context, Probe, Scene, WallStyle};
 use crate::sim::eos::EquationOfState;
+use crate::sim::evaluate::Compiled;
 use crate::sim::forces::boundary::{LennardJones, Liu2003};
 use crate::sim::method::{Boundary, Method};
+use crate::sim::real::Real;
 use crate::sim::stability::Limits;
 use crate::sim::step::{Params, Simulation};
 use crate::sim::vector::Vector;
 
 /// A simulation ready to step, with the scene's diagnostics probe.
-pub struct Setup<const D: usize> {
+pub struct Setup<const D: usize, R: Real = f64> {
     /// The simulation.
-    pub sim: Simulation<D>,
+    pub sim: Simulation<D, R>,
     /// Scene-specific diagnostics.
     pub probe: Probe,
     /// Number of fluid particles.
@@ -58,8 +60,9 @@ pub fn context(scene: &Scene, method: &Method, physics: &Physics, seed: u64) -> 
     }
 }
 
-/// Builds the simulation in `D = scene.dim` dimensions. Inputs are assumed validated. In
-/// 3-D a two-component `physics.gravity` `[gx, gy]` is `[gx, gy, 0]` (`y` is up in both).
+/// Builds the simulation in `D = scene.dim` dimensions, in `f64`. Inputs are assumed
+/// validated. In 3-D a two-component `physics.gravity` `[gx, gy]` is `[gx, gy, 0]` (`y` is up
+/// in both).
 pub fn build<const D: usize>(
     scene: &Scene,
     method: &Method,
@@ -67,6 +70,18 @@ pub fn build<const D: usize>(
     limits: &Limits,
     seed: u64,
 ) -> Setup<D> {
+    build_in::<D, f64>(scene, method, physics, limits, seed)
+}
+
+/// [`build`] with the particle state in the floating-point type `R` (the scene is built in
+/// `f64` and rounded to `R`; `method.precision` names `R`).
+pub fn build_in<const D: usize, R: Compiled>(
+    scene: &Scene,
+    method: &Method,
+    physics: &Physics,
+    limits: &Limits,
+    seed: u64,
+) -> Setup<D, R> {
     let ctx = context(scene, method, physics, seed);
     let (g, fluid_height) = (ctx.gravity, scene.fluid_height());
     let gravity = Vector(std::array::from_fn(|k| {
@@ -121,7 +136,7 @@ pub fn build<const D: usize>(
     };
     let n_fluid = particles.n_fluid();
     let sim = Simulation::new(
-        particles,
+        particles.cast(),
         domain,
         params,
         method.clone(),

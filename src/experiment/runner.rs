@@ -14,8 +14,10 @@ use crate::output::csv::{self as table, fmt, write_table, RowWriter};
 use crate::output::rerun as rr;
 use crate::scene::Probe;
 use crate::setup;
-use crate::sim::method::{tag_of, Method};
+use crate::sim::evaluate::Compiled;
+use crate::sim::method::{tag_of, Method, Precision};
 use crate::sim::particles::Kind;
+use crate::sim::real::Real;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
@@ -97,19 +99,24 @@ impl std::fmt::Display for Shard {
 
 pub use super::summary::{Outcome, Status};
 
-/// A short method label for grouping runs: `pressure/density/integrator` tags.
+/// A short method label for grouping runs: `pressure/density/integrator` tags, with `/f32`
+/// appended for `precision = "f32"`.
 pub fn method_label(m: &Method) -> String {
     match m.integrator {
         crate::sim::method::Integrator::Stokes => return "stokes".into(),
         crate::sim::method::Integrator::Dfsph => return "dfsph".into(),
         _ => {}
     }
-    format!(
+    let label = format!(
         "{}/{}/{}",
         tag_of(&m.pressure),
         tag_of(&m.density),
         tag_of(&m.integrator)
-    )
+    );
+    match m.precision {
+        Precision::F64 => label,
+        Precision::F32 => format!("{label}/f32"),
+    }
 }
 
 /// Runs the runs of `exp` (those of `opts.shard`, or all) and writes the output layout;
@@ -225,8 +232,14 @@ fn execute(
     let _ = std::fs::remove_file(dir.join(summary::RESULT_FILE));
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         match spec.config.scene.dim() {
-            3 => simulate::<3>(exp, spec, &dir, opts, progress),
-            _ => simulate::<2>(exp, spec, &dir, opts, progress),
+            3 => match spec.config.method.precision {
+                Precision::F64 => simulate::<3, f64>(exp, spec, &dir, opts, progress),
+                Precision::F32 => simulate::<3, f32>(exp, spec, &dir, opts, progress),
+            },
+            _ => match spec.config.method.precision {
+                Precision::F64 => simulate::<2, f64>(exp, spec, &dir, opts, progress),
+                Precision::F32 => simulate::<2, f32>(exp, spec, &dir, opts, progress),
+            },
         }
     }));
     let outcome = match result {
@@ -279,8 +292,9 @@ const LOGGED: [&str; 9] = [
     "velocity_l2_error",
 ];
 
-/// Runs one run in `D` dimensions (the scene's).
-fn simulate<const D: usize>(
+/// Runs one run in `D` dimensions (the scene's), with the particle state in `R` (the
+/// method's precision).
+fn simulate<const D: usize, R: Compiled>(
     exp: &Experiment,
     spec: &RunSpec,
     dir: &Path,
@@ -295,7 +309,7 @@ fn simulate<const D: usize>(
     std::fs::create_dir_all(dir)?;
     let config_text = toml::to_string(cfg).map_err(std::io::Error::other)?;
     std::fs::write(dir.join("config.toml"), &config_text)?;
-    let mut setup = setup::build::<D>(
+    let mut setup = setup::build_in::<D, R>(
         &cfg.scene,
         &cfg.method,
         &cfg.physics,
@@ -339,7 +353,7 @@ fn simulate<const D: usize>(
     let radius = 0.5 * setup.sim.params.spacing as f32;
     let mut frame = FrameBuffers::new(n_kinds);
     if let Some(s) = &sink {
-        let p = &setup.sim.particles;
+        let p = setup.sim.state_f64();
         let walls: Vec<[f32; D]> = (0..p.len())
             .filter(|&i| !p.kind[i].is_fluid())
             .map(|i| p.pos[i].0.map(|c| c as f32))
@@ -362,7 +376,7 @@ fn simulate<const D: usize>(
     let mut growth = Vec::new();
     let mut mode = Vec::new();
     let mut vrms = Vec::new();
-    let mut record = |sim: &crate::sim::step::Simulation<D>, last: &mut Diagnostics| {
+    let mut record = |sim: &crate::sim::step::Simulation<D, R>, last: &mut Diagnostics| {
         let mut d = diagnostics::measure(sim, &setup.probe);
         d.wall_time = start.elapsed().as_secs_f64();
         max_err = max_err.max(d.mean_density_error);
@@ -658,8 +672,12 @@ impl<const D: usize> FrameBuffers<D> {
         }
     }
 
-    fn fill(&mut self, sim: &crate::sim::step::Simulation<D>, colouring: rr::Colouring) {
-        let p = &sim.particles;
+    fn fill<R: Real>(
+        &mut self,
+        sim: &crate::sim::step::Simulation<D, R>,
+        colouring: rr::Colouring,
+    ) {
+        let p = sim.state_f64();
         self.pos.iter_mut().for_each(Vec::clear);
         self.val.iter_mut().for_each(Vec::clear);
         self.with_values = !matches!(colouring, rr::Colouring::Kind);
@@ -730,10 +748,10 @@ impl Progress {
         }
     }
 
-    fn tick<const D: usize>(
+    fn tick<const D: usize, R: Real>(
         &self,
         spec: &RunSpec,
-        sim: &crate::sim::step::Simulation<D>,
+        sim: &crate::sim::step::Simulation<D, R>,
         end: Option<f64>,
         steps: Option<u64>,
     ) {

@@ -1,6 +1,7 @@
 //! Geometry of a scene: the simulation domain (an axis-aligned box, optionally periodic along
 //! some axes), the container polygon that fluid must stay inside, and free-slip mirror planes.
 
+use super::real::Real;
 use super::vector::Vector;
 
 /// Axis-aligned box `[lo, hi]` that holds every particle. Along a periodic axis particles
@@ -28,13 +29,14 @@ impl<const D: usize> Domain<D> {
 
     /// Maps `x` back into `[lo, hi)` along the periodic axes.
     #[inline]
-    pub fn wrap(&self, mut x: Vector<D>) -> Vector<D> {
+    pub fn wrap<R: Real>(&self, mut x: Vector<D, R>) -> Vector<D, R> {
         for k in 0..D {
             if self.periodic[k] {
-                let l = self.hi[k] - self.lo[k];
-                if x[k] < self.lo[k] {
+                let (lo, hi) = (R::of(self.lo[k]), R::of(self.hi[k]));
+                let l = R::of(self.hi[k] - self.lo[k]);
+                if x[k] < lo {
                     x[k] += l;
-                } else if x[k] >= self.hi[k] {
+                } else if x[k] >= hi {
                     x[k] -= l;
                 }
             }

@@ -1,6 +1,7 @@
 //! Equations of state, resolved to numbers for the step loop.
 
 use super::method::Eos;
+use super::real::Real;
 
 /// A resolved equation of state `p(ρ; ρ0)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,30 +37,31 @@ impl EquationOfState {
         }
     }
 
-    /// Pressure (Pa) at density `rho` for rest density `rho0`.
+    /// Pressure (Pa) at density `rho` for rest density `rho0`, in the floating-point type of
+    /// the densities (the constants rounded to it).
     #[inline(always)]
-    pub fn pressure(&self, rho: f64, rho0: f64) -> f64 {
+    pub fn pressure<R: Real>(&self, rho: R, rho0: R) -> R {
         match *self {
-            EquationOfState::Linear { k } => k * (rho - rho0),
+            EquationOfState::Linear { k } => R::of(k) * (rho - rho0),
             EquationOfState::Tait { k, gamma, igamma } => {
                 let ratio = rho / rho0;
                 let pow = match igamma {
                     Some(n) => ratio.powi(n),
-                    None => ratio.powf(gamma),
+                    None => ratio.powf(R::of(gamma)),
                 };
-                k * rho0 / gamma * (pow - 1.0)
+                R::of(k) * rho0 / R::of(gamma) * (pow - R::ONE)
             }
         }
     }
 
-    /// The inverse: density at pressure `p`; clamped to a small positive density where the
+    /// The inverse: density at pressure `p` (in the floating-point type of `p`); clamped to a small positive density where the
     /// Tait equation has none (tension beyond `-B`).
-    pub fn density(&self, p: f64, rho0: f64) -> f64 {
+    pub fn density<R: Real>(&self, p: R, rho0: R) -> R {
         match *self {
-            EquationOfState::Linear { k } => (rho0 + p / k).max(1e-3 * rho0),
+            EquationOfState::Linear { k } => (rho0 + p / R::of(k)).max(R::of(1e-3) * rho0),
             EquationOfState::Tait { k, gamma, .. } => {
-                let base = (1.0 + gamma * p / (k * rho0)).max(1e-12);
-                rho0 * base.powf(1.0 / gamma)
+                let base = (R::ONE + R::of(gamma) * p / (R::of(k) * rho0)).max(R::of(1e-12));
+                rho0 * base.powf(R::of(1.0 / gamma))
             }
         }
     }

@@ -82,6 +82,37 @@ fn default_gamma() -> f64 {
     7.0
 }
 
+/// The floating-point type of the particle state and of the explicit step's arithmetic
+/// (`method.precision`). Times, step sizes, the scene's geometry and the diagnostics are
+/// `f64` in both; `f32` halves the state's memory and rounds every particle and pair
+/// quantity to 24 bits (relative rounding `6e-8` against `1e-16`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// Double precision (the default).
+    #[default]
+    F64,
+    /// Single precision, for the explicit schemes (not the relaxation, creeping-flow or
+    /// DFSPH schemes) with the kernels [`Precision::F32_KERNELS`] and the pressure forces
+    /// [`Precision::F32_PRESSURES`].
+    F32,
+}
+
+impl Precision {
+    /// The kernels `f32` is compiled with (see [`crate::sim::evaluate::Compiled`]).
+    pub const F32_KERNELS: [KernelKind; 2] = [KernelKind::WendlandC2, KernelKind::CubicSpline];
+    /// The pressure forces `f32` is compiled with, by tag.
+    pub const F32_PRESSURES: [&'static str; 2] = ["monaghan1992", "solenthaler_pajarola2008"];
+
+    /// The tag as written in a definition (`"f64"`, `"f32"`).
+    pub fn tag(self) -> &'static str {
+        match self {
+            Precision::F64 => "f64",
+            Precision::F32 => "f32",
+        }
+    }
+}
+
 impl Default for Eos {
     fn default() -> Self {
         Eos::Tait {
@@ -146,6 +177,13 @@ pub struct Method {
     /// DFSPH solver parameters, for `integrator = "dfsph"`; default [`Dfsph::default`].
     #[serde(default)]
     pub dfsph: Option<Dfsph>,
+    /// Floating-point type of the particle state and the explicit step; default `f64`.
+    #[serde(default, skip_serializing_if = "is_f64")]
+    pub precision: Precision,
+}
+
+fn is_f64(p: &Precision) -> bool {
+    *p == Precision::F64
 }
 
 fn default_kernel() -> KernelKind {
@@ -179,6 +217,7 @@ impl Default for Method {
             relaxation: None,
             stokes: None,
             dfsph: None,
+            precision: Precision::F64,
         }
     }
 }
@@ -245,7 +284,48 @@ impl Method {
             return Err("method.dfsph is only used with method.integrator = \"dfsph\"".into());
         }
         self.integrator.check(self)?;
+        if self.precision == Precision::F32 {
+            self.check_f32()?;
+        }
         self.time_step.check()
+    }
+
+    /// The parts `precision = "f32"` is available with: an explicit integrator, and the
+    /// kernels and pressure forces `f32` is compiled with.
+    fn check_f32(&self) -> Result<(), String> {
+        let quoted = |tags: &[String]| {
+            tags.iter()
+                .map(|t| format!("\"{t}\""))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        };
+        if !self.integrator.f32() {
+            return Err(format!(
+                "method.precision = \"f32\" is not available with method.integrator = \"{}\" \
+                 (it runs in f64 only); use precision = \"f64\" or an explicit integrator",
+                tag_of(&self.integrator)
+            ));
+        }
+        if !Precision::F32_KERNELS.contains(&self.kernel) {
+            let kernels: Vec<String> = Precision::F32_KERNELS.iter().map(tag_of).collect();
+            return Err(format!(
+                "method.precision = \"f32\" is compiled for method.kernel = {}, not \"{}\"",
+                quoted(&kernels),
+                tag_of(&self.kernel)
+            ));
+        }
+        let pressure = tag_of(&self.pressure);
+        if !Precision::F32_PRESSURES.contains(&pressure.as_str()) {
+            let pressures: Vec<String> = Precision::F32_PRESSURES
+                .iter()
+                .map(|t| t.to_string())
+                .collect();
+            return Err(format!(
+                "method.precision = \"f32\" is compiled for method.pressure = {}, not \"{pressure}\"",
+                quoted(&pressures)
+            ));
+        }
+        Ok(())
     }
 
     /// The creeping-flow parameters in effect with `integrator = "stokes"`.

@@ -13,6 +13,7 @@ pub mod method;
 pub mod neighbours;
 pub(crate) mod parallel;
 pub mod particles;
+pub mod real;
 pub mod sedimentation;
 pub mod stability;
 pub mod step;

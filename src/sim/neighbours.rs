@@ -10,19 +10,20 @@
 
 use super::domain::Domain;
 use super::particles::{Kind, Particles, PermuteSpare};
+use super::real::Real;
 use super::vector::Vector;
 use rayon::prelude::*;
 
 /// Counting-sorted cell grid over a [`Domain`].
 #[derive(Clone, Debug)]
-pub struct CellGrid<const D: usize> {
+pub struct CellGrid<const D: usize, R: Real = f64> {
     lo: Vector<D>,
     inv_cell: [f64; D],
     dims: [usize; D],
     stride: [usize; D],
     periodic: [bool; D],
-    period: Vector<D>,
-    radius2: f64,
+    period: Vector<D, R>,
+    radius2: R,
     /// `cell_start[c]..cell_start[c + 1]` are the particles of cell `c`.
     cell_start: Vec<u32>,
     /// Cell of each (sorted) particle.
@@ -31,10 +32,10 @@ pub struct CellGrid<const D: usize> {
     perm: Vec<u32>,
     next: Vec<u32>,
     /// The spare buffers of the permutation.
-    spare: PermuteSpare<D>,
+    spare: PermuteSpare<D, R>,
 }
 
-impl<const D: usize> CellGrid<D> {
+impl<const D: usize, R: Real> CellGrid<D, R> {
     /// A grid over `domain` for interactions up to `radius`. Cells are a hair wider than
     /// the radius (by 1e-9 relative), so two particles closer than the radius never land two
     /// cells apart through rounding. Along periodic axes the cell count is rounded down so
@@ -78,8 +79,8 @@ impl<const D: usize> CellGrid<D> {
             dims,
             stride,
             periodic: domain.periodic,
-            period: size,
-            radius2: radius * radius,
+            period: size.cast(),
+            radius2: R::of(radius * radius),
             cell_start: vec![0; n + 1],
             keys: Vec::new(),
             scratch_keys: Vec::new(),
@@ -90,8 +91,8 @@ impl<const D: usize> CellGrid<D> {
     }
 
     #[inline]
-    fn cell_coord(&self, x: Vector<D>, k: usize) -> usize {
-        let c = ((x[k] - self.lo[k]) * self.inv_cell[k]).floor();
+    fn cell_coord(&self, x: Vector<D, R>, k: usize) -> usize {
+        let c = ((x[k].f64() - self.lo[k]) * self.inv_cell[k]).floor();
         if c <= 0.0 {
             0
         } else {
@@ -100,7 +101,7 @@ impl<const D: usize> CellGrid<D> {
     }
 
     #[inline]
-    fn key_of(&self, x: Vector<D>) -> u32 {
+    fn key_of(&self, x: Vector<D, R>) -> u32 {
         (0..D)
             .map(|k| self.cell_coord(x, k) * self.stride[k])
             .sum::<usize>() as u32
@@ -108,7 +109,7 @@ impl<const D: usize> CellGrid<D> {
 
     /// Sorts `particles` by cell (a stable counting sort) and rebuilds the cell ranges.
     /// Particles outside a non-periodic domain are kept in the nearest edge cell.
-    pub fn sort(&mut self, particles: &mut Particles<D>) {
+    pub fn sort(&mut self, particles: &mut Particles<D, R>) {
         let n = particles.len();
         let mut keys = std::mem::take(&mut self.scratch_keys);
         keys.clear();
@@ -141,7 +142,11 @@ impl<const D: usize> CellGrid<D> {
     /// [`CellGrid::sort`] with `vectors` lent as the spare of the vector fields (a buffer the
     /// caller is about to overwrite): it comes back holding another allocation of at least
     /// the particle count, its contents unspecified.
-    pub fn sort_lending(&mut self, particles: &mut Particles<D>, vectors: &mut Vec<Vector<D>>) {
+    pub fn sort_lending(
+        &mut self,
+        particles: &mut Particles<D, R>,
+        vectors: &mut Vec<Vector<D, R>>,
+    ) {
         std::mem::swap(&mut self.spare.vectors, vectors);
         self.sort(particles);
         std::mem::swap(&mut self.spare.vectors, vectors);
@@ -168,9 +173,9 @@ impl<const D: usize> CellGrid<D> {
     /// radius of particle `i`, where `r_ij = x_i - x_j` is the nearest-image difference.
     /// Valid after [`CellGrid::sort`] while positions have not moved since.
     #[inline(always)]
-    pub fn for_each_neighbour<F: FnMut(usize, Vector<D>, f64)>(
+    pub fn for_each_neighbour<F: FnMut(usize, Vector<D, R>, R)>(
         &self,
-        pos: &[Vector<D>],
+        pos: &[Vector<D, R>],
         i: usize,
         mut f: F,
     ) {
@@ -181,10 +186,10 @@ impl<const D: usize> CellGrid<D> {
 
     /// Calls `f(j, x - x_j, |x - x_j|^2)` for every particle `j` within the radius of the point
     /// `x`, which may lie outside the domain (a mirror image): its cell is the nearest one.
-    pub fn for_each_near_point<F: FnMut(usize, Vector<D>, f64)>(
+    pub fn for_each_near_point<F: FnMut(usize, Vector<D, R>, R)>(
         &self,
-        pos: &[Vector<D>],
-        x: Vector<D>,
+        pos: &[Vector<D, R>],
+        x: Vector<D, R>,
         mut f: F,
     ) {
         self.for_each_around(pos, x, self.key_of(x) as usize, &mut |j, rij, r2, _| {
@@ -194,8 +199,8 @@ impl<const D: usize> CellGrid<D> {
 
     /// The periodic image shift of image code `code` (see [`CellGrid::for_each_around`]):
     /// per axis `k`, digit `(code / 3^k) % 3` is 0 (none), 1 (`+L_k`) or 2 (`-L_k`).
-    fn image_shift(&self, code: usize) -> Vector<D> {
-        let mut shift = Vector::<D>::ZERO;
+    fn image_shift(&self, code: usize) -> Vector<D, R> {
+        let mut shift = Vector::<D, R>::ZERO;
         let mut t = code;
         for k in 0..D {
             match t % 3 {
@@ -212,10 +217,10 @@ impl<const D: usize> CellGrid<D> {
     /// 3^D cells around cell `key`; `code` names the periodic image of `xi` the difference was
     /// taken from (see [`CellGrid::image_shift`]).
     #[inline(always)]
-    fn for_each_around<F: FnMut(usize, Vector<D>, f64, usize)>(
+    fn for_each_around<F: FnMut(usize, Vector<D, R>, R, usize)>(
         &self,
-        pos: &[Vector<D>],
-        xi: Vector<D>,
+        pos: &[Vector<D, R>],
+        xi: Vector<D, R>,
         key: usize,
         f: &mut F,
     ) {
@@ -224,7 +229,7 @@ impl<const D: usize> CellGrid<D> {
         'combos: for combo in 0..outer {
             let mut t = combo;
             let mut base = 0usize;
-            let mut shift = Vector::<D>::ZERO;
+            let mut shift = Vector::<D, R>::ZERO;
             let mut code = 0usize;
             let mut digit = 3usize;
             for k in 1..D {
@@ -270,10 +275,10 @@ impl<const D: usize> CellGrid<D> {
     }
 
     #[inline(always)]
-    fn scan<F: FnMut(usize, Vector<D>, f64, usize)>(
+    fn scan<F: FnMut(usize, Vector<D, R>, R, usize)>(
         &self,
-        pos: &[Vector<D>],
-        xi: Vector<D>,
+        pos: &[Vector<D, R>],
+        xi: Vector<D, R>,
         first_cell: usize,
         last_cell: usize,
         code: usize,
@@ -317,20 +322,20 @@ impl<const D: usize> CellGrid<D> {
 /// since the build) is brought back to the nearest image. The lists index the particles in
 /// the order of their build: only [`NeighbourList::update`] may reorder them.
 #[derive(Clone, Debug)]
-pub struct NeighbourList<const D: usize> {
-    radius2: f64,
-    rebuild2: f64,
+pub struct NeighbourList<const D: usize, R: Real = f64> {
+    radius2: R,
+    rebuild2: R,
     /// Where particle `i`'s words begin in its block's words (they end where the next
     /// particle's begin, or at the end of the block).
     start: Vec<u32>,
     /// The words of each block of [`LIST_BLOCK`] consecutive particles.
     blocks: Vec<Vec<u16>>,
     /// Positions at the last build.
-    built_at: Vec<Vector<D>>,
-    shifts: Vec<Vector<D>>,
+    built_at: Vec<Vector<D, R>>,
+    shifts: Vec<Vector<D, R>>,
     periodic: [bool; D],
     any_periodic: bool,
-    period: Vector<D>,
+    period: Vector<D, R>,
     /// Lists built so far.
     builds: u64,
 }
@@ -355,13 +360,13 @@ const HEADER: usize = 3;
 /// Particles whose lists one buffer of words holds (and one worker builds at a time).
 const LIST_BLOCK: usize = 1024;
 
-impl<const D: usize> NeighbourList<D> {
+impl<const D: usize, R: Real> NeighbourList<D, R> {
     /// Lists for interactions up to `radius` with a skin of `skin` (m); the grid must have
     /// been made for `radius + skin`.
-    pub fn new(grid: &CellGrid<D>, radius: f64, skin: f64) -> Self {
+    pub fn new(grid: &CellGrid<D, R>, radius: f64, skin: f64) -> Self {
         NeighbourList {
-            radius2: radius * radius,
-            rebuild2: 0.25 * skin * skin,
+            radius2: R::of(radius * radius),
+            rebuild2: R::of(0.25 * skin * skin),
             start: Vec::new(),
             blocks: Vec::new(),
             built_at: Vec::new(),
@@ -377,7 +382,7 @@ impl<const D: usize> NeighbourList<D> {
 
     /// True when some particle has moved more than half the skin since the last build (or
     /// the lists were never built, or the particle count changed).
-    pub fn stale(&self, pos: &[Vector<D>]) -> bool {
+    pub fn stale(&self, pos: &[Vector<D, R>]) -> bool {
         if self.built_at.len() != pos.len() || self.builds == 0 {
             return true;
         }
@@ -392,12 +397,13 @@ impl<const D: usize> NeighbourList<D> {
     /// half its period loses the nearest whole number of periods (two when both particles
     /// of a pair were wrapped across opposite sides since the build).
     #[inline]
-    fn nearest(&self, mut d: Vector<D>) -> Vector<D> {
+    fn nearest(&self, mut d: Vector<D, R>) -> Vector<D, R> {
         for k in 0..D {
             if self.periodic[k] {
                 let l = self.period[k];
-                if d[k].abs() > 0.5 * l {
-                    d[k] -= l * (d[k] / l).round();
+                if d[k].abs() > R::of(0.5) * l {
+                    let n = (d[k] / l).round();
+                    d[k] -= l * n;
                 }
             }
         }
@@ -412,8 +418,8 @@ impl<const D: usize> NeighbourList<D> {
     /// needs, so that small growths reuse it (a warm step allocates nothing).
     pub fn update(
         &mut self,
-        grid: &mut CellGrid<D>,
-        particles: &mut Particles<D>,
+        grid: &mut CellGrid<D, R>,
+        particles: &mut Particles<D, R>,
         walls: WallLists,
     ) -> bool {
         if !self.stale(&particles.pos) {
@@ -492,9 +498,9 @@ impl<const D: usize> NeighbourList<D> {
     /// of the lists. Valid after [`NeighbourList::update`] while no particle has moved more
     /// than half the skin.
     #[inline(always)]
-    pub fn for_each_neighbour<F: FnMut(usize, Vector<D>, f64)>(
+    pub fn for_each_neighbour<F: FnMut(usize, Vector<D, R>, R)>(
         &self,
-        pos: &[Vector<D>],
+        pos: &[Vector<D, R>],
         i: usize,
         mut f: F,
     ) {
@@ -519,9 +525,9 @@ impl<const D: usize> NeighbourList<D> {
     /// while it returns true: the segment's neighbours are `j0 + offsets[..]`, their
     /// differences taken from `x_i` shifted to the segment's periodic image.
     #[inline(always)]
-    fn for_each_segment<F: FnMut(Vector<D>, usize, &[u16]) -> bool>(
+    fn for_each_segment<F: FnMut(Vector<D, R>, usize, &[u16]) -> bool>(
         &self,
-        xi: Vector<D>,
+        xi: Vector<D, R>,
         i: usize,
         mut f: F,
     ) {
@@ -554,9 +560,9 @@ impl<const D: usize> NeighbourList<D> {
     /// the others are passed over before their position is read. Only for lists that are
     /// [`NeighbourList::ascending_symmetric`] (it stops at the first `j >= hi`).
     #[inline(always)]
-    pub fn for_each_neighbour_between<F: FnMut(usize, Vector<D>, f64)>(
+    pub fn for_each_neighbour_between<F: FnMut(usize, Vector<D, R>, R)>(
         &self,
-        pos: &[Vector<D>],
+        pos: &[Vector<D, R>],
         i: usize,
         lo: usize,
         hi: usize,
@@ -588,9 +594,9 @@ impl<const D: usize> NeighbourList<D> {
 /// segments, handing each word to `put(position, word)`; returns the number of words. With
 /// `fluid_only` the kinds, a wall particle's list keeps only its fluid candidates.
 #[inline(always)]
-fn encode<const D: usize>(
-    grid: &CellGrid<D>,
-    pos: &[Vector<D>],
+fn encode<const D: usize, R: Real>(
+    grid: &CellGrid<D, R>,
+    pos: &[Vector<D, R>],
     fluid_only: Option<&[Kind]>,
     i: usize,
     mut put: impl FnMut(usize, u16),

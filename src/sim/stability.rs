@@ -4,6 +4,7 @@
 use super::domain::{Domain, Rectangle, Walls};
 use super::parallel;
 use super::particles::Particles;
+use super::real::Real;
 use super::vector::Vector;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -255,9 +256,9 @@ impl<const D: usize> Monitor<D> {
 
     /// Fluid particles outside the container polygon (through or over a wall, or out of the
     /// domain, which holds the container); 0 for a scene without a container polygon.
-    pub fn leaked(&self, p: &Particles<D>) -> usize {
+    pub fn leaked<R: Real>(&self, p: &Particles<D, R>) -> usize {
         (0..p.len())
-            .filter(|&i| p.kind[i].is_fluid() && !self.inside(p.pos[i]))
+            .filter(|&i| p.kind[i].is_fluid() && !self.inside(p.pos[i].f64()))
             .count()
     }
 
@@ -266,7 +267,7 @@ impl<const D: usize> Monitor<D> {
     /// left the domain or crossed a wall, the largest speed and the mean density error, in a
     /// parallel reduction whose result does not depend on the thread count
     /// ([`crate::sim::parallel`]).
-    pub fn check(&self, p: &Particles<D>, step: u64, time: f64) -> Result<(), Failure> {
+    pub fn check<R: Real>(&self, p: &Particles<D, R>, step: u64, time: f64) -> Result<(), Failure> {
         if !step.is_multiple_of(self.limits.every) {
             return Ok(());
         }
@@ -314,7 +315,7 @@ impl<const D: usize> Monitor<D> {
     }
 
     /// The [`Tally`] of the particles in `range`, or the first non-finite field among them.
-    fn tally(&self, p: &Particles<D>, range: Range<usize>) -> Result<Tally, Reason> {
+    fn tally<R: Real>(&self, p: &Particles<D, R>, range: Range<usize>) -> Result<Tally, Reason> {
         let mut t = Tally::default();
         for i in range {
             let non_finite = |field| {
@@ -336,13 +337,14 @@ impl<const D: usize> Monitor<D> {
                 continue;
             }
             t.n_fluid += 1;
-            if !self.domain.contains(p.pos[i]) {
+            let x = p.pos[i].f64();
+            if !self.domain.contains(x) {
                 t.left += 1;
-            } else if !self.inside(p.pos[i]) {
+            } else if !self.inside(x) {
                 t.crossed += 1;
             }
-            t.vmax2 = t.vmax2.max(p.vel[i].norm2());
-            t.err_sum += (p.rho[i] / self.rest_density[p.kind[i].index()] - 1.0).abs();
+            t.vmax2 = t.vmax2.max(p.vel[i].f64().norm2());
+            t.err_sum += (p.rho[i].f64() / self.rest_density[p.kind[i].index()] - 1.0).abs();
         }
         Ok(t)
     }

@@ -6,14 +6,17 @@
 use super::dfsph;
 use super::domain::{Domain, Mirror, Walls};
 use super::eos::EquationOfState;
-use super::evaluate::{self, Evaluate, Work};
+use super::evaluate::{self, Compiled, Evaluate, Work};
 use super::integrate::time_step::Cfl;
 use super::method::{LennardJones, Method, TimeStep};
 use super::particles::Particles;
+use super::real::Real;
 use super::sedimentation::Sedimentation;
 use super::stability::{Failure, Limits, Monitor, Reason};
 use super::stokes;
 use super::vector::Vector;
+use std::any::Any;
+use std::borrow::Cow;
 
 /// Numbers resolved from the definition and the scene.
 #[derive(Clone, Debug)]
@@ -40,10 +43,11 @@ pub struct Params<const D: usize> {
     pub sedimentation: Option<Sedimentation>,
 }
 
-/// A running simulation: state, method, and all work buffers.
-pub struct Simulation<const D: usize> {
+/// A running simulation: state, method, and all work buffers, with the particle state and
+/// the explicit step in the floating-point type `R` (`method.precision`).
+pub struct Simulation<const D: usize, R: Real = f64> {
     /// Particle state (fluid and boundary), in cell order.
-    pub particles: Particles<D>,
+    pub particles: Particles<D, R>,
     /// Resolved numbers.
     pub params: Params<D>,
     /// The method.
@@ -59,9 +63,9 @@ pub struct Simulation<const D: usize> {
     /// The last step size (s).
     pub dt: f64,
     /// The cell grid and the evaluation's buffers.
-    pub(crate) work: Work<D>,
+    pub(crate) work: Work<D, R>,
     /// The evaluation of the method's forces, for the schemes that step it.
-    forces: Option<Box<dyn Evaluate<D>>>,
+    forces: Option<Box<dyn Evaluate<D, R>>>,
     /// The creeping-flow solver, with `integrator = "stokes"`.
     pub stokes: Option<stokes::Solver<D>>,
     /// A failure of an implicit solve, reported by [`Simulation::advance`].
@@ -70,11 +74,11 @@ pub struct Simulation<const D: usize> {
     pub dfsph: Option<dfsph::Solver<D>>,
 }
 
-impl<const D: usize> Simulation<D> {
+impl<const D: usize, R: Compiled> Simulation<D, R> {
     /// A simulation of `particles` in `domain` with the given method and parameters.
     /// `walls` describes the container for the leak check.
     pub fn new(
-        particles: Particles<D>,
+        particles: Particles<D, R>,
         domain: Domain<D>,
         params: Params<D>,
         method: Method,
@@ -150,7 +154,9 @@ impl<const D: usize> Simulation<D> {
         sim.method.integrator.start(&mut sim);
         sim
     }
+}
 
+impl<const D: usize, R: Real> Simulation<D, R> {
     /// Support radius of the kernel (m).
     pub fn support(&self) -> f64 {
         self.method.kernel.support_factor() * self.params.h
@@ -161,10 +167,11 @@ impl<const D: usize> Simulation<D> {
     /// mirror images included).
     pub fn mean_neighbours(&self) -> f64 {
         if let Some(solver) = &self.stokes {
-            return solver.mean_neighbours(&self.particles, &self.params.mirrors, self.support());
+            let particles = &self.in_f64_ref().particles;
+            return solver.mean_neighbours(particles, &self.params.mirrors, self.support());
         }
         if let Some(solver) = &self.dfsph {
-            return solver.mean_neighbours(&self.particles);
+            return solver.mean_neighbours(&self.in_f64_ref().particles);
         }
         let (mut s, mut n) = (0u64, 0u64);
         for (k, &c) in self.particles.kind.iter().zip(&self.work.neighbours) {
@@ -212,6 +219,35 @@ impl<const D: usize> Simulation<D> {
         if let Some(forces) = &self.forces {
             forces.evaluate(&mut self.particles, &mut self.work, &self.params);
         }
+    }
+
+    /// This simulation as the `f64` one it is, for the schemes that run in `f64` only
+    /// ([`crate::sim::integrate::Scheme::F32`]).
+    ///
+    /// # Panics
+    /// When `R` is not `f64`: a definition asking for such a scheme in another precision is
+    /// refused before any run starts ([`Method::validate`]).
+    pub(crate) fn in_f64(&mut self) -> &mut Simulation<D> {
+        let any: &mut dyn Any = self;
+        any.downcast_mut()
+            .expect("this integrator runs in f64 only (method.precision is validated)")
+    }
+
+    /// The particle state widened to `f64` (borrowed when it is `f64`), for diagnostics and
+    /// outputs.
+    pub fn state_f64(&self) -> Cow<'_, Particles<D>> {
+        let any: &dyn Any = self;
+        match any.downcast_ref::<Simulation<D>>() {
+            Some(sim) => Cow::Borrowed(&sim.particles),
+            None => Cow::Owned(self.particles.cast()),
+        }
+    }
+
+    /// [`Simulation::in_f64`] for reading.
+    pub(crate) fn in_f64_ref(&self) -> &Simulation<D> {
+        let any: &dyn Any = self;
+        any.downcast_ref()
+            .expect("this integrator runs in f64 only (method.precision is validated)")
     }
 
     /// Ends a step of size `dt`.

@@ -1,22 +1,37 @@
-//! A small fixed-size vector, generic over the spatial dimension `D`.
+//! A small fixed-size vector, generic over the spatial dimension `D` and the floating-point
+//! type `R` (`f64` unless named).
 //!
 //! Every part of the engine is written over `Vector<D>`, so 3-D is a new instantiation
-//! (`D = 3`) of the same code, not a copy.
+//! (`D = 3`) of the same code, not a copy; the explicit step is written over `Vector<D, R>`,
+//! so `f32` is one more.
 
+use super::real::Real;
 use std::ops::{Add, AddAssign, Div, Index, IndexMut, Mul, Neg, Sub, SubAssign};
 
-/// A point or direction in `D` dimensions, stored as `[f64; D]`.
+/// A point or direction in `D` dimensions, stored as `[R; D]`.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Vector<const D: usize>(pub [f64; D]);
+pub struct Vector<const D: usize, R: Real = f64>(pub [R; D]);
 
-impl<const D: usize> Vector<D> {
+impl<const D: usize, R: Real> Vector<D, R> {
     /// The zero vector.
-    pub const ZERO: Self = Vector([0.0; D]);
+    pub const ZERO: Self = Vector([R::ZERO; D]);
+
+    /// The vector rounded to the floating-point type `S` (exact when `S` is at least as wide).
+    #[inline(always)]
+    pub fn cast<S: Real>(self) -> Vector<D, S> {
+        Vector(self.0.map(|c| S::of(c.f64())))
+    }
+
+    /// The vector widened to `f64` (exact).
+    #[inline(always)]
+    pub fn f64(self) -> Vector<D> {
+        Vector(self.0.map(R::f64))
+    }
 
     /// Dot product `a . b`.
     #[inline(always)]
-    pub fn dot(self, o: Self) -> f64 {
-        let mut s = 0.0;
+    pub fn dot(self, o: Self) -> R {
+        let mut s = R::ZERO;
         for k in 0..D {
             s += self.0[k] * o.0[k];
         }
@@ -25,13 +40,13 @@ impl<const D: usize> Vector<D> {
 
     /// Squared Euclidean norm `|a|^2`.
     #[inline(always)]
-    pub fn norm2(self) -> f64 {
+    pub fn norm2(self) -> R {
         self.dot(self)
     }
 
     /// Euclidean norm `|a|`.
     #[inline(always)]
-    pub fn norm(self) -> f64 {
+    pub fn norm(self) -> R {
         self.norm2().sqrt()
     }
 
@@ -42,7 +57,7 @@ impl<const D: usize> Vector<D> {
     }
 
     /// The vector with `value` in component `axis` and zero elsewhere.
-    pub fn axis(axis: usize, value: f64) -> Self {
+    pub fn axis(axis: usize, value: R) -> Self {
         let mut v = Self::ZERO;
         v.0[axis] = value;
         v
@@ -67,7 +82,7 @@ impl<const D: usize> Vector<D> {
     }
 }
 
-impl<const D: usize> Add for Vector<D> {
+impl<const D: usize, R: Real> Add for Vector<D, R> {
     type Output = Self;
     #[inline(always)]
     fn add(mut self, o: Self) -> Self {
@@ -78,7 +93,7 @@ impl<const D: usize> Add for Vector<D> {
     }
 }
 
-impl<const D: usize> Sub for Vector<D> {
+impl<const D: usize, R: Real> Sub for Vector<D, R> {
     type Output = Self;
     #[inline(always)]
     fn sub(mut self, o: Self) -> Self {
@@ -89,7 +104,7 @@ impl<const D: usize> Sub for Vector<D> {
     }
 }
 
-impl<const D: usize> Neg for Vector<D> {
+impl<const D: usize, R: Real> Neg for Vector<D, R> {
     type Output = Self;
     #[inline(always)]
     fn neg(mut self) -> Self {
@@ -100,10 +115,10 @@ impl<const D: usize> Neg for Vector<D> {
     }
 }
 
-impl<const D: usize> Mul<f64> for Vector<D> {
+impl<const D: usize, R: Real> Mul<R> for Vector<D, R> {
     type Output = Self;
     #[inline(always)]
-    fn mul(mut self, s: f64) -> Self {
+    fn mul(mut self, s: R) -> Self {
         for k in 0..D {
             self.0[k] *= s;
         }
@@ -111,15 +126,15 @@ impl<const D: usize> Mul<f64> for Vector<D> {
     }
 }
 
-impl<const D: usize> Div<f64> for Vector<D> {
+impl<const D: usize, R: Real> Div<R> for Vector<D, R> {
     type Output = Self;
     #[inline(always)]
-    fn div(self, s: f64) -> Self {
-        self * (1.0 / s)
+    fn div(self, s: R) -> Self {
+        self * (R::ONE / s)
     }
 }
 
-impl<const D: usize> AddAssign for Vector<D> {
+impl<const D: usize, R: Real> AddAssign for Vector<D, R> {
     #[inline(always)]
     fn add_assign(&mut self, o: Self) {
         for k in 0..D {
@@ -128,7 +143,7 @@ impl<const D: usize> AddAssign for Vector<D> {
     }
 }
 
-impl<const D: usize> SubAssign for Vector<D> {
+impl<const D: usize, R: Real> SubAssign for Vector<D, R> {
     #[inline(always)]
     fn sub_assign(&mut self, o: Self) {
         for k in 0..D {
@@ -137,17 +152,17 @@ impl<const D: usize> SubAssign for Vector<D> {
     }
 }
 
-impl<const D: usize> Index<usize> for Vector<D> {
-    type Output = f64;
+impl<const D: usize, R: Real> Index<usize> for Vector<D, R> {
+    type Output = R;
     #[inline(always)]
-    fn index(&self, k: usize) -> &f64 {
+    fn index(&self, k: usize) -> &R {
         &self.0[k]
     }
 }
 
-impl<const D: usize> IndexMut<usize> for Vector<D> {
+impl<const D: usize, R: Real> IndexMut<usize> for Vector<D, R> {
     #[inline(always)]
-    fn index_mut(&mut self, k: usize) -> &mut f64 {
+    fn index_mut(&mut self, k: usize) -> &mut R {
         &mut self.0[k]
     }
 }

@@ -427,6 +427,18 @@ fn incompatible_combinations_are_named() {
         &["crespo2007", "method.density", "continuity"],
     );
     rejected(
+        "combo_precision",
+        &boxed("", "[method]\nintegrator = \"dfsph\"\nprecision = \"f32\""),
+        "method.precision",
+        &["f32", "dfsph", "f64 only"],
+    );
+    rejected(
+        "combo_precision_kernel",
+        &boxed("", "[method]\nkernel = \"poly6\"\nprecision = \"f32\""),
+        "method.precision",
+        &["f32", "wendland_c2", "cubic_spline", "poly6"],
+    );
+    rejected(
         "combo_sizing",
         &boxed("n_particles = 100\nspacing = 0.05", ""),
         "scene.n_particles",

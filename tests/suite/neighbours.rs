@@ -251,7 +251,7 @@ fn cell_grid_refuses_a_period_shorter_than_three_radii() {
         hi: Vector([1.0, 2.0]),
         periodic: [true, false],
     };
-    let _ = CellGrid::new(&domain, 0.34);
+    let _ = CellGrid::<2>::new(&domain, 0.34);
 }
 
 #[test]

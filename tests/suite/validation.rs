@@ -263,7 +263,9 @@ fn quick_validation_meets_its_bounds_and_converges() {
     // The WCSPH variants complete at every quick resolution (so the bounds below check runs).
     for (case, method) in [
         ("hydrostatic", "wcsph"),
+        ("hydrostatic", "wcsph_f32"),
         ("dam_break", "wcsph"),
+        ("dam_break", "wcsph_f32"),
         ("rayleigh_taylor", "wcsph"),
         ("conservation", "wcsph"),
         ("conservation", "wcsph_inviscid"),
@@ -293,6 +295,35 @@ fn quick_validation_meets_its_bounds_and_converges() {
         "hydrostatic bottom pressure within 3 %: {bottom:?}"
     );
     assert_bound_and_falls(&t, "hydrostatic", "wcsph", "density_error", 1e-3);
+    // The same method in single precision (`precision = "f32"`) meets the same bounds. Its
+    // dam-break front is the f64 one to 0.1 % (measured: the first four digits agree at each
+    // quick resolution); the tank at rest is more sensitive, its density increments
+    // `ρ̇ dt` being a few ulps of `ρ` in f32 (bottom pressure 1.02 / 1.49 / 1.39 % in f32
+    // against 1.02 / 1.52 / 1.66 % in f64 when this was set).
+    assert_bound_and_falls(
+        &t,
+        "dam_break",
+        "wcsph_f32",
+        "residual_height_rms_error",
+        0.05,
+    );
+    assert_bound_and_falls(&t, "hydrostatic", "wcsph_f32", "density_error", 1e-3);
+    let bottom32 = t.series("hydrostatic", "wcsph_f32", "bottom_pressure_error");
+    assert!(
+        bottom32.len() == 3 && bottom32.iter().all(|p| p.1 < 0.03),
+        "hydrostatic bottom pressure within 3 % in f32: {bottom32:?}"
+    );
+    let (f64s, f32s) = (
+        t.series("dam_break", "wcsph", "front_rms_error"),
+        t.series("dam_break", "wcsph_f32", "front_rms_error"),
+    );
+    assert_eq!(f64s.len(), f32s.len(), "{f64s:?} {f32s:?}");
+    for (a, b) in f64s.iter().zip(&f32s) {
+        assert!(
+            (a.1 - b.1).abs() <= 1e-3 * a.1,
+            "dam-break front error in f32 {b:?} against f64 {a:?}"
+        );
+    }
     // Taylor-Green: WCSPH (h = 2 dx) falls from 8.2 % to 6.1 % between 16 and 20 particles
     // per period when this bound was set.
     let tg = t.series("taylor_green", "wcsph", "velocity_l2_error");

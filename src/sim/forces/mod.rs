@@ -19,6 +19,7 @@ pub mod pressure;
 pub mod viscosity;
 
 use super::particles::Kind;
+use super::real::Real;
 use super::vector::Vector;
 
 /// A method's own validation of its parameters (the message names the key). Methods with
@@ -61,53 +62,53 @@ pub const MAX_KINDS: usize = 2;
 
 /// What the pair loop reads of every particle at an evaluation (slices in cell order).
 #[derive(Clone, Copy)]
-pub struct Fields<'a, const D: usize> {
+pub struct Fields<'a, const D: usize, R: Real = f64> {
     /// Masses (kg, kg/m in 2-D).
-    pub mass: &'a [f64],
+    pub mass: &'a [R],
     /// Reciprocal masses `1/m`.
-    pub inv_mass: &'a [f64],
+    pub inv_mass: &'a [R],
     /// Densities.
-    pub rho: &'a [f64],
+    pub rho: &'a [R],
     /// Pressures (Pa).
-    pub p: &'a [f64],
+    pub p: &'a [R],
     /// Fluid kind or boundary.
     pub kind: &'a [Kind],
     /// Volumes `m/ρ`.
-    pub vol: &'a [f64],
+    pub vol: &'a [R],
     /// `p/ρ^2`.
-    pub p_rho2: &'a [f64],
+    pub p_rho2: &'a [R],
     /// Near-pressures (the report's Clavet force; zero otherwise).
-    pub near: &'a [f64],
+    pub near: &'a [R],
     /// Velocities (m/s).
-    pub vel: &'a [Vector<D>],
+    pub vel: &'a [Vector<D, R>],
 }
 
 /// One neighbour pair `(i, j)` inside the support, as the pair loop computes it once for
 /// every term: `r_ij = x_i - x_j` (nearest image), `∇_i W_ij = (dW/dr / r) r_ij`,
 /// `η^2 = 0.01 h^2`.
 #[derive(Clone, Copy, Debug)]
-pub struct Pair<const D: usize> {
+pub struct Pair<const D: usize, R: Real = f64> {
     /// The neighbour's index.
     pub j: usize,
     /// `r_ij = x_i - x_j`.
-    pub rij: Vector<D>,
+    pub rij: Vector<D, R>,
     /// `|r_ij|^2`.
-    pub r2: f64,
+    pub r2: R,
     /// `|r_ij|`.
-    pub r: f64,
+    pub r: R,
     /// `1 / |r_ij|` (computed only where a method's pair term uses it).
-    pub inv_r: f64,
+    pub inv_r: R,
     /// `∇_i W_ij`.
-    pub grad: Vector<D>,
+    pub grad: Vector<D, R>,
     /// `r_ij · ∇_i W_ij`.
-    pub r_dot_grad: f64,
+    pub r_dot_grad: R,
     /// `1 / (r^2 + η^2)`.
-    pub inv_r2_eta2: f64,
+    pub inv_r2_eta2: R,
     /// `v_ij = v_i - v_j`.
-    pub vij: Vector<D>,
+    pub vij: Vector<D, R>,
 }
 
-impl<const D: usize> Pair<D> {
+impl<const D: usize, R: Real> Pair<D, R> {
     /// The same pair seen from `j` (`i` its neighbour): `r_ji = -r_ij`, `∇_j W_ji = -∇_i W_ij`,
     /// `v_ji = -v_ij`, the rest unchanged. Negation is exact, so each field is the one `j`'s
     /// side computes from `x_j - x_i` and `v_j - v_i` (up to the sign of a zero component).
@@ -126,7 +127,7 @@ impl<const D: usize> Pair<D> {
     /// symmetric in `i` and `j` (the form of Monaghan's pressure and viscosity), each to the
     /// bit its own side's (`∇_j W_ji = -∇_i W_ij` exactly).
     #[inline(always)]
-    pub fn symmetric_terms(&self, mass: &[f64], i: usize, s: f64) -> (Vector<D>, Vector<D>) {
+    pub fn symmetric_terms(&self, mass: &[R], i: usize, s: R) -> (Vector<D, R>, Vector<D, R>) {
         (self.grad * (-mass[self.j] * s), -self.grad * (-mass[i] * s))
     }
 }
@@ -156,16 +157,19 @@ macro_rules! method_family {
         }
 
         #[doc = concat!("Generic code run with the concrete method of a [`", stringify!($Family), "`].")]
-        pub trait $Visitor<const D: usize> {
+        pub trait $Visitor<const D: usize, R: $crate::sim::real::Real = f64> {
             /// What the visit returns.
             type Output;
             /// Runs with the method's concrete type.
-            fn visit<M: $Trait<D>>(self, method: &M) -> Self::Output;
+            fn visit<M: $Trait<D, R>>(self, method: &M) -> Self::Output;
         }
 
         impl $Family {
             /// Calls `v` with the concrete method (the dispatch happens here, once).
-            pub fn visit<const D: usize, V: $Visitor<D>>(&self, v: V) -> V::Output {
+            pub fn visit<const D: usize, R: $crate::sim::real::Real, V: $Visitor<D, R>>(
+                &self,
+                v: V,
+            ) -> V::Output {
                 match self {
                     $( $Family::$Method(m) => v.visit(m), )+
                 }

@@ -4,6 +4,7 @@
 use super::time_step::Cfl;
 use super::Scheme;
 use crate::sim::method::{Boundary, Method, Viscosity};
+use crate::sim::real::Real;
 use crate::sim::step::Simulation;
 
 /// Divergence-free SPH (Bender & Koschier 2015, 2017; [`crate::sim::dfsph`], parameters in
@@ -17,6 +18,7 @@ use crate::sim::step::Simulation;
 pub struct BenderKoschier2015;
 
 impl Scheme for BenderKoschier2015 {
+    const F32: bool = false;
     const EVALUATES: bool = false;
 
     fn check(self, method: &Method) -> Result<(), String> {
@@ -45,7 +47,8 @@ impl Scheme for BenderKoschier2015 {
     }
 
     /// Volumes, lists, densities and the initial pressure of the initial state.
-    fn start<const D: usize>(self, sim: &mut Simulation<D>) {
+    fn start<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
+        let sim = sim.in_f64();
         let (kind, h) = (sim.method.kernel, sim.params.h);
         if let Some(solver) = sim.dfsph.as_mut() {
             let (p, grid) = (&mut sim.particles, &mut sim.work.grid);
@@ -54,7 +57,8 @@ impl Scheme for BenderKoschier2015 {
     }
 
     /// The non-pressure forces, the step size, then the solver's step.
-    fn advance<const D: usize>(self, sim: &mut Simulation<D>) {
+    fn advance<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
+        let sim = sim.in_f64();
         let (kind, h) = (sim.method.kernel, sim.params.h);
         if let Some(solver) = sim.dfsph.as_ref() {
             solver.prepare(&mut sim.particles);
@@ -68,7 +72,8 @@ impl Scheme for BenderKoschier2015 {
     }
 
     /// See [`crate::sim::dfsph::Solver::cfl`].
-    fn cfl<const D: usize>(self, sim: &Simulation<D>, cfl: &Cfl) -> f64 {
+    fn cfl<const D: usize, R: Real>(self, sim: &Simulation<D, R>, cfl: &Cfl) -> f64 {
+        let sim = sim.in_f64_ref();
         match &sim.dfsph {
             Some(solver) => solver.cfl(&sim.particles, cfl),
             None => super::time_step::explicit(sim, cfl),

@@ -5,6 +5,7 @@ use crate::sim::evaluate::Work;
 use crate::sim::forces::viscosity::Viscosity;
 use crate::sim::method::Method;
 use crate::sim::particles::Particles;
+use crate::sim::real::Real;
 use crate::sim::step::Simulation;
 use crate::sim::vector::Vector;
 use crate::sim::MIN_CHUNK;
@@ -46,6 +47,7 @@ fn default_clavet_rho0() -> f64 {
 }
 
 impl Scheme for Clavet2005 {
+    const F32: bool = false;
     const EVALUATES: bool = false;
 
     fn check(self, method: &Method) -> Result<(), String> {
@@ -69,9 +71,10 @@ impl Scheme for Clavet2005 {
     }
 
     /// The relaxation computes its densities at its first step.
-    fn start<const D: usize>(self, _: &mut Simulation<D>) {}
+    fn start<const D: usize, R: Real>(self, _: &mut Simulation<D, R>) {}
 
-    fn advance<const D: usize>(self, sim: &mut Simulation<D>) {
+    fn advance<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
+        let sim = sim.in_f64();
         let Some(relax) = sim.method.relaxation else {
             return;
         };

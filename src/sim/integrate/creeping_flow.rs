@@ -4,6 +4,7 @@ use super::time_step::Cfl;
 use super::Scheme;
 use crate::sim::kernel::Kernel;
 use crate::sim::method::{Method, TimeStep};
+use crate::sim::real::Real;
 use crate::sim::step::Simulation;
 use crate::sim::stokes;
 
@@ -23,6 +24,7 @@ pub struct CreepingFlow;
 const MIDPOINT_RETRIES: usize = 3;
 
 impl Scheme for CreepingFlow {
+    const F32: bool = false;
     const EVALUATES: bool = false;
 
     fn check(self, method: &Method) -> Result<(), String> {
@@ -37,7 +39,8 @@ impl Scheme for CreepingFlow {
     }
 
     /// The velocity of the initial state.
-    fn start<const D: usize>(self, sim: &mut Simulation<D>) {
+    fn start<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
+        let sim = sim.in_f64();
         let (kind, h) = (sim.method.kernel, sim.params.h);
         crate::with_kernel!(kind, D, h, |k| solve(sim, k, true));
     }
@@ -53,14 +56,16 @@ impl Scheme for CreepingFlow {
     /// as when a particle crosses the sedimentation level and takes its full weight), the
     /// step is redone from its start with the step the midpoint velocity allows, that
     /// velocity predicting the midpoint (at most [`MIDPOINT_RETRIES`] times).
-    fn advance<const D: usize>(self, sim: &mut Simulation<D>) {
+    fn advance<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
+        let sim = sim.in_f64();
         let (kind, h) = (sim.method.kernel, sim.params.h);
         crate::with_kernel!(kind, D, h, |k| step(sim, k));
     }
 
     /// `C h / |v|_max`, bounded by `max_dt` and, with sedimentation, by the level rising at
     /// most half a row in a step.
-    fn cfl<const D: usize>(self, sim: &Simulation<D>, cfl: &Cfl) -> f64 {
+    fn cfl<const D: usize, R: Real>(self, sim: &Simulation<D, R>, cfl: &Cfl) -> f64 {
+        let sim = sim.in_f64_ref();
         let p = &sim.particles;
         let v2 = (0..p.len())
             .filter(|&i| p.kind[i].is_fluid())

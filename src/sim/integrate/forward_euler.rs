@@ -1,6 +1,7 @@
 //! Forward Euler, exactly as the report (eqs. 1.15-1.16).
 
 use super::Scheme;
+use crate::sim::real::Real;
 use crate::sim::step::Simulation;
 use crate::sim::MIN_CHUNK;
 use rayon::prelude::*;
@@ -12,7 +13,7 @@ use rayon::prelude::*;
 pub struct ForwardEuler;
 
 impl Scheme for ForwardEuler {
-    fn advance<const D: usize>(self, sim: &mut Simulation<D>) {
+    fn advance<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
         euler(sim, false);
     }
 }
@@ -20,9 +21,10 @@ impl Scheme for ForwardEuler {
 /// One Euler step after an evaluation at the current state: positions move with the old
 /// velocity (forward) or the new one (`semi_implicit`, symplectic Euler); in parallel over
 /// the particles.
-pub(super) fn euler<const D: usize>(sim: &mut Simulation<D>, semi_implicit: bool) {
+pub(super) fn euler<const D: usize, R: Real>(sim: &mut Simulation<D, R>, semi_implicit: bool) {
     sim.evaluate();
     let dt = sim.time_step();
+    let dt_r = R::of(dt);
     let continuity = sim.continuity();
     let domain = sim.domain;
     let p = &mut sim.particles;
@@ -35,13 +37,13 @@ pub(super) fn euler<const D: usize>(sim: &mut Simulation<D>, semi_implicit: bool
         .with_min_len(MIN_CHUNK)
         .for_each(|(i, ((x, v), rho))| {
             if continuity {
-                *rho += drho[i] * dt;
+                *rho += drho[i] * dt_r;
             }
             if kind[i].is_fluid() {
                 let old = *v;
-                *v += acc[i] * dt;
+                *v += acc[i] * dt_r;
                 let moved = if semi_implicit { *v } else { old };
-                *x = domain.wrap(*x + moved * dt);
+                *x = domain.wrap(*x + moved * dt_r);
             }
         });
     sim.finish(dt);

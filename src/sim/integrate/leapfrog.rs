@@ -1,6 +1,7 @@
 //! Kick-drift-kick leapfrog (velocity Verlet).
 
 use super::Scheme;
+use crate::sim::real::Real;
 use crate::sim::step::Simulation;
 use crate::sim::MIN_CHUNK;
 use rayon::prelude::*;
@@ -14,7 +15,7 @@ use rayon::prelude::*;
 pub struct Leapfrog;
 
 impl Scheme for Leapfrog {
-    fn advance<const D: usize>(self, sim: &mut Simulation<D>) {
+    fn advance<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
         let dt = sim.time_step();
         kick(sim, 0.5 * dt);
         let domain = sim.domain;
@@ -26,7 +27,7 @@ impl Scheme for Leapfrog {
             .with_min_len(MIN_CHUNK)
             .for_each(|(i, x)| {
                 if kind[i].is_fluid() {
-                    *x = domain.wrap(*x + vel[i] * dt);
+                    *x = domain.wrap(*x + vel[i] * R::of(dt));
                 }
             });
         sim.evaluate();
@@ -36,8 +37,9 @@ impl Scheme for Leapfrog {
 }
 
 /// `v += a half`, and `ρ += ρ̇ half` with continuity density.
-fn kick<const D: usize>(sim: &mut Simulation<D>, half: f64) {
+fn kick<const D: usize, R: Real>(sim: &mut Simulation<D, R>, half: f64) {
     let continuity = sim.continuity();
+    let half = R::of(half);
     let p = &mut sim.particles;
     let (kind, acc, drho) = (&p.kind[..], &p.acc[..], &p.drho[..]);
     p.vel

@@ -8,6 +8,7 @@
 pub mod time_step;
 
 use super::method::Method;
+use super::real::Real;
 use super::step::Simulation;
 
 /// A time-integration scheme.
@@ -15,19 +16,22 @@ pub trait Scheme: Copy {
     /// True when the scheme steps the SPH evaluation (densities, pressures, forces) of
     /// [`crate::sim::evaluate`]; false for schemes with their own (relaxation, creeping flow).
     const EVALUATES: bool = true;
+    /// True when the scheme runs in `f32` as well as in `f64` (`method.precision`); the
+    /// relaxation, creeping-flow and DFSPH schemes run in `f64` only.
+    const F32: bool = true;
     /// Checks the method's other parts against the scheme (the message names the key).
     fn check(self, _method: &Method) -> Result<(), String> {
         Ok(())
     }
     /// Computes what step 0 is measured with: by default the rates of the initial state.
-    fn start<const D: usize>(self, sim: &mut Simulation<D>) {
+    fn start<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
         sim.evaluate();
     }
     /// Advances `sim` by one step of the size the time-step policy gives.
-    fn advance<const D: usize>(self, sim: &mut Simulation<D>);
+    fn advance<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>);
     /// The step allowed by the CFL policy: by default the explicit limits of
     /// [`time_step::explicit`].
-    fn cfl<const D: usize>(self, sim: &Simulation<D>, cfl: &time_step::Cfl) -> f64 {
+    fn cfl<const D: usize, R: Real>(self, sim: &Simulation<D, R>, cfl: &time_step::Cfl) -> f64 {
         time_step::explicit(sim, cfl)
     }
 }
@@ -55,20 +59,28 @@ macro_rules! integrators {
             pub fn evaluates(self) -> bool {
                 match self { $( Integrator::$Variant => <$module::$Type as Scheme>::EVALUATES, )+ }
             }
+            /// See [`Scheme::F32`].
+            pub fn f32(self) -> bool {
+                match self { $( Integrator::$Variant => <$module::$Type as Scheme>::F32, )+ }
+            }
             /// See [`Scheme::check`].
             pub fn check(self, method: &Method) -> Result<(), String> {
                 match self { $( Integrator::$Variant => $module::$Type.check(method), )+ }
             }
             /// See [`Scheme::start`].
-            pub fn start<const D: usize>(self, sim: &mut Simulation<D>) {
+            pub fn start<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
                 match self { $( Integrator::$Variant => $module::$Type.start(sim), )+ }
             }
             /// See [`Scheme::advance`].
-            pub fn advance<const D: usize>(self, sim: &mut Simulation<D>) {
+            pub fn advance<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
                 match self { $( Integrator::$Variant => $module::$Type.advance(sim), )+ }
             }
             /// See [`Scheme::cfl`].
-            pub fn cfl<const D: usize>(self, sim: &Simulation<D>, cfl: &time_step::Cfl) -> f64 {
+            pub fn cfl<const D: usize, R: Real>(
+                self,
+                sim: &Simulation<D, R>,
+                cfl: &time_step::Cfl,
+            ) -> f64 {
                 match self { $( Integrator::$Variant => $module::$Type.cfl(sim, cfl), )+ }
             }
         }

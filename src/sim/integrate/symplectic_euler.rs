@@ -2,6 +2,7 @@
 
 use super::forward_euler::euler;
 use super::Scheme;
+use crate::sim::real::Real;
 use crate::sim::step::Simulation;
 
 /// Symplectic (semi-implicit) Euler: `v' = v + a dt`, `x' = x + v' dt`. Symplectic for
@@ -11,7 +12,7 @@ use crate::sim::step::Simulation;
 pub struct SymplecticEuler;
 
 impl Scheme for SymplecticEuler {
-    fn advance<const D: usize>(self, sim: &mut Simulation<D>) {
+    fn advance<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
         euler(sim, true);
     }
 }

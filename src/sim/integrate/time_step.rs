@@ -1,6 +1,7 @@
 //! The time-step policy (`method.time_step`): a fixed step, or the CFL limits of the scheme.
 
 use crate::sim::parallel;
+use crate::sim::real::Real;
 use crate::sim::step::Simulation;
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -91,7 +92,7 @@ pub struct Cfl {
 /// The explicit limits: `min(C h / (c + v_max), C_f sqrt(h / |a|_max), C_ν h^2 / ν_max)`,
 /// bounded by `max_dt`, from the last evaluation's velocities and accelerations; the viscous
 /// limit only with a physical viscosity.
-pub fn explicit<const D: usize>(sim: &Simulation<D>, cfl: &Cfl) -> f64 {
+pub fn explicit<const D: usize, R: Real>(sim: &Simulation<D, R>, cfl: &Cfl) -> f64 {
     let p = &sim.particles;
     // The largest squared speed and acceleration (a maximum: any order gives the same).
     let (v2, a2) = parallel::reduce(
@@ -99,7 +100,10 @@ pub fn explicit<const D: usize>(sim: &Simulation<D>, cfl: &Cfl) -> f64 {
         &|r: Range<usize>| {
             r.filter(|&i| p.kind[i].is_fluid())
                 .fold((0.0f64, 0.0f64), |(v2, a2), i| {
-                    (v2.max(p.vel[i].norm2()), a2.max(p.acc[i].norm2()))
+                    (
+                        v2.max(p.vel[i].f64().norm2()),
+                        a2.max(p.acc[i].f64().norm2()),
+                    )
                 })
         },
         &|a, b| (a.0.max(b.0), a.1.max(b.1)),

@@ -1,6 +1,7 @@
 //! Symplectic position Verlet with a midpoint density (drift-kick-drift).
 
 use super::Scheme;
+use crate::sim::real::Real;
 use crate::sim::step::Simulation;
 use crate::sim::MIN_CHUNK;
 use rayon::prelude::*;
@@ -16,8 +17,9 @@ use rayon::prelude::*;
 pub struct SymplecticVerlet;
 
 impl Scheme for SymplecticVerlet {
-    fn advance<const D: usize>(self, sim: &mut Simulation<D>) {
+    fn advance<const D: usize, R: Real>(self, sim: &mut Simulation<D, R>) {
         let dt = sim.time_step();
+        let (dt_r, half_r) = (R::of(dt), R::of(0.5 * dt));
         let continuity = sim.continuity();
         let domain = sim.domain;
         let p = &mut sim.particles;
@@ -33,12 +35,12 @@ impl Scheme for SymplecticVerlet {
             .for_each(|(i, ((((x, v), rho), v0), rho0))| {
                 *rho0 = *rho;
                 if continuity {
-                    *rho += drho[i] * 0.5 * dt;
+                    *rho += drho[i] * R::of(0.5) * dt_r;
                 }
                 if kind[i].is_fluid() {
                     *v0 = *v;
-                    *x = domain.wrap(*x + *v * (0.5 * dt));
-                    *v += acc[i] * (0.5 * dt);
+                    *x = domain.wrap(*x + *v * half_r);
+                    *v += acc[i] * half_r;
                 }
             });
         sim.evaluate();
@@ -53,11 +55,11 @@ impl Scheme for SymplecticVerlet {
             .with_min_len(MIN_CHUNK)
             .for_each(|(i, ((x, v), rho))| {
                 if continuity {
-                    *rho = rho_start[i] + drho[i] * dt;
+                    *rho = rho_start[i] + drho[i] * dt_r;
                 }
                 if kind[i].is_fluid() {
-                    *v = vel_start[i] + acc[i] * dt;
-                    *x = domain.wrap(*x + *v * (0.5 * dt));
+                    *v = vel_start[i] + acc[i] * dt_r;
+                    *x = domain.wrap(*x + *v * half_r);
                 }
             });
         sim.finish(dt);

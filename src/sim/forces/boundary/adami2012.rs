@@ -2,6 +2,7 @@
 
 use super::{WallMethod, WallState};
 use crate::sim::forces::Check;
+use crate::sim::real::Real;
 use crate::sim::kernel::Kernel;
 use crate::sim::vector::Vector;
 use rayon::prelude::*;
@@ -17,10 +18,10 @@ pub struct Adami2012 {}
 
 impl Check for Adami2012 {}
 
-impl<const D: usize> WallMethod<D> for Adami2012 {
+impl<const D: usize, R: Real> WallMethod<D, R> for Adami2012 {
     const SPH_WALLS: bool = true;
 
-    fn wall_state<K: Kernel<D>>(k: &K, w: &mut WallState<'_, D>) {
+    fn wall_state<K: Kernel<D, R>>(k: &K, w: &mut WallState<'_, D, R>) {
         let sph = w.sph;
         let (p, rho) = (&*w.p, &*w.rho);
         let gravity = w.gravity;
@@ -32,7 +33,7 @@ impl<const D: usize> WallMethod<D> for Adami2012 {
                 if sph.kind[wall].is_fluid() {
                     return;
                 }
-                let (mut sw, mut spw, mut srw) = (0.0, 0.0, Vector::<D>::ZERO);
+                let (mut sw, mut spw, mut srw) = (R::ZERO, R::ZERO, Vector::<D, R>::ZERO);
                 sph.list.for_each_neighbour(sph.pos, wall, |f, r_wf, r2| {
                     if sph.kind[f].is_fluid() {
                         let wk = k.w(r2.sqrt());
@@ -60,14 +61,14 @@ impl<const D: usize> WallMethod<D> for Adami2012 {
 /// The wall pressure from the sums over fluid neighbours `f` of wall `w`:
 /// `p_w = (Σ p_f W + g · Σ ρ_f r_wf W) / Σ W`, clamped at zero so walls never pull fluid.
 #[inline(always)]
-pub fn pressure<const D: usize>(
-    sum_pw: f64,
-    sum_rho_r_w: Vector<D>,
-    sum_w: f64,
-    gravity: Vector<D>,
-) -> f64 {
-    if sum_w <= 0.0 {
-        return 0.0;
+pub fn pressure<const D: usize, R: Real>(
+    sum_pw: R,
+    sum_rho_r_w: Vector<D, R>,
+    sum_w: R,
+    gravity: Vector<D, R>,
+) -> R {
+    if sum_w <= R::ZERO {
+        return R::ZERO;
     }
-    ((sum_pw + gravity.dot(sum_rho_r_w)) / sum_w).max(0.0)
+    ((sum_pw + gravity.dot(sum_rho_r_w)) / sum_w).max(R::ZERO)
 }

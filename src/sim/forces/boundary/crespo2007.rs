@@ -2,6 +2,7 @@
 
 use super::WallMethod;
 use crate::sim::forces::Check;
+use crate::sim::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// Dynamic boundary particles (Crespo et al. 2007, as in DualSPHysics): wall particles evolve
@@ -14,7 +15,7 @@ pub struct Crespo2007 {}
 
 impl Check for Crespo2007 {}
 
-impl<const D: usize> WallMethod<D> for Crespo2007 {
+impl<const D: usize, R: Real> WallMethod<D, R> for Crespo2007 {
     const SPH_WALLS: bool = true;
     const DYNAMIC: bool = true;
 }

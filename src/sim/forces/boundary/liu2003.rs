@@ -2,6 +2,7 @@
 
 use super::WallMethod;
 use crate::sim::forces::Check;
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 
@@ -51,7 +52,7 @@ impl Check for Liu2003 {
     }
 }
 
-impl<const D: usize> WallMethod<D> for Liu2003 {
+impl<const D: usize, R: Real> WallMethod<D, R> for Liu2003 {
     const SPH_WALLS: bool = false;
 }
 
@@ -96,18 +97,19 @@ impl LennardJones {
         }
     }
 
-    /// Acceleration on the fluid particle.
+    /// Acceleration on the fluid particle (in the floating-point type of `r_ib`).
     #[inline(always)]
-    pub fn accel<const D: usize>(&self, rib: Vector<D>, r: f64) -> Vector<D> {
+    pub fn accel<const D: usize, R: Real>(&self, rib: Vector<D, R>, r: R) -> Vector<D, R> {
+        let (r0, h) = (R::of(self.r0), R::of(self.h));
         let active = match self.cutoff {
-            LjCutoff::Report => r >= self.r0 && r <= self.h,
-            LjCutoff::Liu2003 => r > 0.0 && r <= self.r0,
+            LjCutoff::Report => r >= r0 && r <= h,
+            LjCutoff::Liu2003 => r > R::ZERO && r <= r0,
         };
         if !active {
             return Vector::ZERO;
         }
-        let s = self.r0 / r;
-        let mag = (self.d * (s.powi(self.n1) - s.powi(self.n2))).abs();
+        let s = r0 / r;
+        let mag = (R::of(self.d) * (s.powi(self.n1) - s.powi(self.n2))).abs();
         rib * (mag / (r * r))
     }
 }

@@ -7,10 +7,11 @@ use super::pressure::SphNeighbours;
 use super::{method_family, Check};
 use crate::sim::eos::EquationOfState;
 use crate::sim::kernel::Kernel;
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 
 /// A wall method.
-pub trait WallMethod<const D: usize>: Check + Send + Sync {
+pub trait WallMethod<const D: usize, R: Real = f64>: Check + Send + Sync {
     /// True when wall particles take part in the SPH sums (density, pressure, viscosity) as
     /// particles; false when they only push fluid with a force of their own.
     const SPH_WALLS: bool;
@@ -20,25 +21,25 @@ pub trait WallMethod<const D: usize>: Check + Send + Sync {
     /// Sets the wall particles' pressure and density after the fluid's pressures are known
     /// (by default they keep their own).
     #[inline(always)]
-    fn wall_state<K: Kernel<D>>(_k: &K, _walls: &mut WallState<'_, D>) {}
+    fn wall_state<K: Kernel<D, R>>(_k: &K, _walls: &mut WallState<'_, D, R>) {}
 }
 
 /// What [`WallMethod::wall_state`] reads and writes.
-pub struct WallState<'a, const D: usize> {
+pub struct WallState<'a, const D: usize, R: Real = f64> {
     /// The neighbourhoods.
-    pub sph: SphNeighbours<'a, D>,
+    pub sph: SphNeighbours<'a, D, R>,
     /// Body force per unit mass (m/s^2).
-    pub gravity: Vector<D>,
+    pub gravity: Vector<D, R>,
     /// The equation of state, for the wall density.
     pub eos: EquationOfState,
     /// The rest density of the walls (the first fluid's).
-    pub rest_density: f64,
+    pub rest_density: R,
     /// Densities, written for wall particles.
-    pub rho: &'a mut [f64],
+    pub rho: &'a mut [R],
     /// Pressures, written for wall particles.
-    pub p: &'a mut [f64],
+    pub p: &'a mut [R],
     /// A buffer of one value per particle.
-    pub scratch: &'a mut [f64],
+    pub scratch: &'a mut [R],
 }
 
 method_family! {

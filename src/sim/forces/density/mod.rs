@@ -4,22 +4,23 @@
 use super::pressure::SphNeighbours;
 use super::{method_family, Check};
 use crate::sim::kernel::Kernel;
+use crate::sim::real::Real;
 use rayon::prelude::*;
 
 /// A density method.
-pub trait DensityMethod<const D: usize>: Check + Send + Sync {
+pub trait DensityMethod<const D: usize, R: Real = f64>: Check + Send + Sync {
     /// True when the density follows a rate equation (integrated by the integrator), false
     /// when it is summed at every evaluation.
     const RATE: bool;
     /// The summand of particle `j` for a kernel value `w` (summation methods).
     #[inline(always)]
-    fn term(_m_j: f64, _w: f64) -> f64 {
-        0.0
+    fn term(_m_j: R, _w: R) -> R {
+        R::ZERO
     }
     /// The density of particle `i` from its sum (summation methods).
     #[inline(always)]
-    fn density(_m_i: f64, _sum: f64) -> f64 {
-        0.0
+    fn density(_m_i: R, _sum: R) -> R {
+        R::ZERO
     }
 }
 
@@ -30,12 +31,12 @@ pub trait DensityMethod<const D: usize>: Check + Send + Sync {
 /// particles, each pair inside a block computed once (where the lists are
 /// [`crate::sim::neighbours::NeighbourList::ascending_symmetric`]; the same sums to the bit,
 /// see `summation_block`); with `None`, every pair from both of its sides.
-pub fn summation_pass<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
+pub fn summation_pass<const D: usize, R: Real, M: DensityMethod<D, R>, K: Kernel<D, R>>(
     k: &K,
-    sph: &SphNeighbours<'_, D>,
-    rho: &mut [f64],
-    near: &mut [f64],
-    near_coef: Option<f64>,
+    sph: &SphNeighbours<'_, D, R>,
+    rho: &mut [R],
+    near: &mut [R],
+    near_coef: Option<R>,
     block: Option<usize>,
 ) {
     if M::RATE && near_coef.is_none() {
@@ -48,7 +49,7 @@ pub fn summation_pass<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
             .zip(near.par_chunks_mut(len))
             .enumerate()
             .for_each(|(b, (rho, near))| {
-                summation_block::<D, M, K>(k, sph, b * len, rho, near, near_coef)
+                summation_block::<D, R, M, K>(k, sph, b * len, rho, near, near_coef)
             });
         return;
     }
@@ -57,7 +58,7 @@ pub fn summation_pass<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
         .enumerate()
         .with_min_len(crate::sim::MIN_CHUNK)
         .for_each(|(i, (rho_i, near_i))| {
-            let (mut s, mut s2) = (0.0, 0.0);
+            let (mut s, mut s2) = (R::ZERO, R::ZERO);
             if sph.kind[i].is_fluid() {
                 sph.list.for_each_neighbour(sph.pos, i, |j, _, r2| {
                     if sph.counts(j) {
@@ -88,18 +89,18 @@ pub fn summation_pass<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
 /// over the block), then those in the block below it (added by their own passes, which run
 /// in increasing index before its own), then itself and those above it (see
 /// `PairLoop::block` in `crate::sim::evaluate`).
-fn summation_block<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
+fn summation_block<const D: usize, R: Real, M: DensityMethod<D, R>, K: Kernel<D, R>>(
     k: &K,
-    sph: &SphNeighbours<'_, D>,
+    sph: &SphNeighbours<'_, D, R>,
     lo: usize,
-    rho: &mut [f64],
-    near: &mut [f64],
-    near_coef: Option<f64>,
+    rho: &mut [R],
+    near: &mut [R],
+    near_coef: Option<R>,
 ) {
     let hi = lo + rho.len();
     let fluid = |i: usize| sph.kind[i].is_fluid();
     // Neighbour `j`'s terms in a fluid particle's sums `s` (density) and `s2` (near-density).
-    let add = |j: usize, w: f64, s: &mut f64, s2: &mut f64| {
+    let add = |j: usize, w: R, s: &mut R, s2: &mut R| {
         if !M::RATE {
             *s += M::term(sph.mass[j], w);
         }
@@ -108,7 +109,7 @@ fn summation_block<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
         }
     };
     for i in (lo..hi).filter(|&i| fluid(i)) {
-        let (mut s, mut s2) = (0.0, 0.0);
+        let (mut s, mut s2) = (R::ZERO, R::ZERO);
         sph.list
             .for_each_neighbour_between(sph.pos, i, 0, lo, |j, _, r2| {
                 if sph.counts(j) {
@@ -125,7 +126,7 @@ fn summation_block<const D: usize, M: DensityMethod<D>, K: Kernel<D>>(
     for i in lo..hi {
         let own = i - lo;
         let fluid_i = fluid(i);
-        let (mut s, mut s2) = (0.0, 0.0);
+        let (mut s, mut s2) = (R::ZERO, R::ZERO);
         if fluid_i {
             if !M::RATE {
                 s = rho[own];

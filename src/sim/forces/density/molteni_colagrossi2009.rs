@@ -1,6 +1,7 @@
 //! δ-SPH density diffusion (Molteni & Colagrossi 2009).
 
 use crate::sim::forces::Check;
+use crate::sim::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// δ-SPH term of Molteni & Colagrossi (2009), written as Brookshaw's Laplacian:
@@ -34,15 +35,15 @@ impl Check for MolteniColagrossi2009 {
 /// The pair's term `2 δ h c0 (ρ_i - ρ_j) (r_ij · ∇_i W_ij) / (r^2 + η^2) V_j`, given
 /// `δ h c0`, `r_ij · ∇_i W_ij` and `1/(r^2 + η^2)`, which the pair loop shares between terms.
 #[inline(always)]
-pub fn rate(
-    delta_h_c0: f64,
-    rho_i: f64,
-    rho_j: f64,
-    vol_j: f64,
-    r_dot_grad: f64,
-    inv_r2_eta2: f64,
-) -> f64 {
-    2.0 * delta_h_c0 * (rho_i - rho_j) * r_dot_grad * inv_r2_eta2 * vol_j
+pub fn rate<R: Real>(
+    delta_h_c0: R,
+    rho_i: R,
+    rho_j: R,
+    vol_j: R,
+    r_dot_grad: R,
+    inv_r2_eta2: R,
+) -> R {
+    R::of(2.0) * delta_h_c0 * (rho_i - rho_j) * r_dot_grad * inv_r2_eta2 * vol_j
 }
 
 /// The pair's terms of `i` and of `j`: [`rate`] from both sides, to the bit, with the
@@ -51,13 +52,13 @@ pub fn rate(
 /// `ρ_i = ρ_j` the two sides' zero terms may differ in sign, which changes no sum: a sum that
 /// starts at `+0` is never `-0`, and adding either zero leaves it as it is.
 #[inline(always)]
-pub fn rates(
-    delta_h_c0: f64,
-    (rho_i, vol_i): (f64, f64),
-    (rho_j, vol_j): (f64, f64),
-    r_dot_grad: f64,
-    inv_r2_eta2: f64,
-) -> (f64, f64) {
-    let s = 2.0 * delta_h_c0 * (rho_i - rho_j) * r_dot_grad * inv_r2_eta2;
+pub fn rates<R: Real>(
+    delta_h_c0: R,
+    (rho_i, vol_i): (R, R),
+    (rho_j, vol_j): (R, R),
+    r_dot_grad: R,
+    inv_r2_eta2: R,
+) -> (R, R) {
+    let s = R::of(2.0) * delta_h_c0 * (rho_i - rho_j) * r_dot_grad * inv_r2_eta2;
     (s * vol_j, -s * vol_i)
 }

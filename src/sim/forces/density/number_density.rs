@@ -2,6 +2,7 @@
 
 use super::DensityMethod;
 use crate::sim::forces::Check;
+use crate::sim::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// Number-density summation of Solenthaler & Pajarola (2008): `δ_i = Σ_j W_ij`,
@@ -13,16 +14,16 @@ pub struct NumberDensity {}
 
 impl Check for NumberDensity {}
 
-impl<const D: usize> DensityMethod<D> for NumberDensity {
+impl<const D: usize, R: Real> DensityMethod<D, R> for NumberDensity {
     const RATE: bool = false;
 
     #[inline(always)]
-    fn term(_: f64, w: f64) -> f64 {
+    fn term(_: R, w: R) -> R {
         w
     }
 
     #[inline(always)]
-    fn density(m_i: f64, sum: f64) -> f64 {
+    fn density(m_i: R, sum: R) -> R {
         m_i * sum
     }
 }

@@ -2,6 +2,7 @@
 
 use super::DensityMethod;
 use crate::sim::forces::Check;
+use crate::sim::real::Real;
 use serde::{Deserialize, Serialize};
 
 /// Summation `ρ_i = Σ_j m_j W_ij` (report eq. 1.12; Monaghan 1992), self term included;
@@ -12,16 +13,16 @@ pub struct Summation {}
 
 impl Check for Summation {}
 
-impl<const D: usize> DensityMethod<D> for Summation {
+impl<const D: usize, R: Real> DensityMethod<D, R> for Summation {
     const RATE: bool = false;
 
     #[inline(always)]
-    fn term(m_j: f64, w: f64) -> f64 {
+    fn term(m_j: R, w: R) -> R {
         m_j * w
     }
 
     #[inline(always)]
-    fn density(_: f64, sum: f64) -> f64 {
+    fn density(_: R, sum: R) -> R {
         sum
     }
 }

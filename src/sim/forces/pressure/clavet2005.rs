@@ -3,6 +3,7 @@
 use super::{Fields, Pair, PressureForce, Resolve};
 use crate::sim::forces::Check;
 use crate::sim::kernel::{Kernel, Linear};
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 
@@ -23,38 +24,38 @@ impl Check for Clavet2005 {}
 
 /// The resolved force: the linear kernel and the near stiffness.
 #[derive(Clone, Copy, Debug)]
-pub struct Ready {
-    lin: Linear,
-    k_near: f64,
+pub struct Ready<R: Real> {
+    lin: Linear<R>,
+    k_near: R,
 }
 
-impl<const D: usize> PressureForce<D> for Clavet2005 {
-    type Ready = Ready;
+impl<const D: usize, R: Real> PressureForce<D, R> for Clavet2005 {
+    type Ready = Ready<R>;
     /// `1 / m_i`.
-    type Own = f64;
+    type Own = R;
 
-    fn resolve(&self, r: &Resolve) -> Ready {
+    fn resolve(&self, r: &Resolve) -> Ready<R> {
         Ready {
             lin: Linear::new::<D>(r.support),
-            k_near: self.k_near,
+            k_near: R::of(self.k_near),
         }
     }
 
     #[inline(always)]
-    fn near(ready: &Ready) -> Option<f64> {
-        (ready.k_near != 0.0).then_some(ready.k_near)
+    fn near(ready: &Ready<R>) -> Option<R> {
+        (ready.k_near != R::ZERO).then_some(ready.k_near)
     }
 
     #[inline(always)]
-    fn own(_: &Ready, i: usize, f: &Fields<D>) -> f64 {
+    fn own(_: &Ready<R>, i: usize, f: &Fields<D, R>) -> R {
         f.inv_mass[i]
     }
 
     #[inline(always)]
-    fn accel(ready: &Ready, inv_m_i: &f64, f: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
+    fn accel(ready: &Ready<R>, inv_m_i: &R, f: &Fields<D, R>, pair: &Pair<D, R>) -> Vector<D, R> {
         let j = pair.j;
-        let lin = Kernel::<D>::w(&ready.lin, pair.r);
+        let lin = Kernel::<D, R>::w(&ready.lin, pair.r);
         // `r̂_ji / m_i = r_ij (1/m_i) (1/r)`: products of reciprocals, no division per pair.
-        pair.rij * ((f.p[j] * lin + f.near[j] * lin * lin) * (inv_m_i * pair.inv_r))
+        pair.rij * ((f.p[j] * lin + f.near[j] * lin * lin) * (*inv_m_i * pair.inv_r))
     }
 }

@@ -4,11 +4,12 @@
 use super::{method_family, Check, Fields, Pair, Resolve};
 use crate::sim::neighbours::NeighbourList;
 use crate::sim::particles::Kind;
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 
 /// A pressure force. `Self` holds the definition's parameters; [`PressureForce::Ready`] the
 /// numbers the pair term needs, resolved once per simulation.
-pub trait PressureForce<const D: usize>: Check + Send + Sync + 'static {
+pub trait PressureForce<const D: usize, R: Real = f64>: Check + Send + Sync + 'static {
     /// The resolved numbers of the pair term.
     type Ready: Copy + Send + Sync + 'static;
     /// Quantities of particle `i` shared by all its pairs.
@@ -19,13 +20,18 @@ pub trait PressureForce<const D: usize>: Check + Send + Sync + 'static {
     /// Clavet force), summed in the density's summation pass before the pair loop; by
     /// default none.
     #[inline(always)]
-    fn near(_ready: &Self::Ready) -> Option<f64> {
+    fn near(_ready: &Self::Ready) -> Option<R> {
         None
     }
     /// The quantities of particle `i`.
-    fn own(ready: &Self::Ready, i: usize, f: &Fields<D>) -> Self::Own;
+    fn own(ready: &Self::Ready, i: usize, f: &Fields<D, R>) -> Self::Own;
     /// The acceleration of `i` from the pair.
-    fn accel(ready: &Self::Ready, own: &Self::Own, f: &Fields<D>, pair: &Pair<D>) -> Vector<D>;
+    fn accel(
+        ready: &Self::Ready,
+        own: &Self::Own,
+        f: &Fields<D, R>,
+        pair: &Pair<D, R>,
+    ) -> Vector<D, R>;
     /// The accelerations of `i` and of its neighbour `pair.j` from the pair, for a pair loop
     /// that computes each pair once: `j`'s is, to the bit, [`PressureForce::accel`] of the
     /// pair seen from `j` ([`Pair::reversed`]) with `j`'s own quantities. By default the two
@@ -36,10 +42,10 @@ pub trait PressureForce<const D: usize>: Check + Send + Sync + 'static {
         ready: &Self::Ready,
         own_i: &Self::Own,
         own_j: &Self::Own,
-        f: &Fields<D>,
-        pair: &Pair<D>,
+        f: &Fields<D, R>,
+        pair: &Pair<D, R>,
         i: usize,
-    ) -> (Vector<D>, Vector<D>) {
+    ) -> (Vector<D, R>, Vector<D, R>) {
         (
             Self::accel(ready, own_i, f, pair),
             Self::accel(ready, own_j, f, &pair.reversed(i)),
@@ -51,20 +57,20 @@ pub trait PressureForce<const D: usize>: Check + Send + Sync + 'static {
 /// and masses, and whether wall particles take part in SPH sums (generalised or dynamic walls)
 /// or only push (Lennard-Jones walls).
 #[derive(Clone, Copy)]
-pub struct SphNeighbours<'a, const D: usize> {
+pub struct SphNeighbours<'a, const D: usize, R: Real = f64> {
     /// The neighbour lists, valid at the current positions.
-    pub list: &'a NeighbourList<D>,
+    pub list: &'a NeighbourList<D, R>,
     /// Positions.
-    pub pos: &'a [Vector<D>],
+    pub pos: &'a [Vector<D, R>],
     /// Kinds.
     pub kind: &'a [Kind],
     /// Masses.
-    pub mass: &'a [f64],
+    pub mass: &'a [R],
     /// Whether wall particles count as SPH particles.
     pub walls_sph: bool,
 }
 
-impl<const D: usize> SphNeighbours<'_, D> {
+impl<const D: usize, R: Real> SphNeighbours<'_, D, R> {
     /// True when particle `j` takes part in SPH sums.
     #[inline(always)]
     pub fn counts(&self, j: usize) -> bool {

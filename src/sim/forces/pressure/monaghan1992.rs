@@ -2,6 +2,7 @@
 
 use super::{Fields, Pair, PressureForce, Resolve};
 use crate::sim::forces::Check;
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 
@@ -13,22 +14,22 @@ pub struct Monaghan1992 {}
 
 impl Check for Monaghan1992 {}
 
-impl<const D: usize> PressureForce<D> for Monaghan1992 {
+impl<const D: usize, R: Real> PressureForce<D, R> for Monaghan1992 {
     type Ready = ();
     /// `p_i/ρ_i^2`.
-    type Own = f64;
+    type Own = R;
 
     fn resolve(&self, _: &Resolve) {}
 
     #[inline(always)]
-    fn own(_: &(), i: usize, f: &Fields<D>) -> f64 {
+    fn own(_: &(), i: usize, f: &Fields<D, R>) -> R {
         f.p_rho2[i]
     }
 
     #[inline(always)]
-    fn accel(_: &(), p_rho2_i: &f64, f: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
+    fn accel(_: &(), p_rho2_i: &R, f: &Fields<D, R>, pair: &Pair<D, R>) -> Vector<D, R> {
         let j = pair.j;
-        pair.grad * (-f.mass[j] * (p_rho2_i + f.p_rho2[j]))
+        pair.grad * (-f.mass[j] * (*p_rho2_i + f.p_rho2[j]))
     }
 
     /// `p_i/ρ_i^2 + p_j/ρ_j^2` once: IEEE addition commutes, and `∇_j W_ji = -∇_i W_ij`
@@ -36,12 +37,12 @@ impl<const D: usize> PressureForce<D> for Monaghan1992 {
     #[inline(always)]
     fn accel_both(
         _: &(),
-        p_rho2_i: &f64,
-        p_rho2_j: &f64,
-        f: &Fields<D>,
-        pair: &Pair<D>,
+        p_rho2_i: &R,
+        p_rho2_j: &R,
+        f: &Fields<D, R>,
+        pair: &Pair<D, R>,
         i: usize,
-    ) -> (Vector<D>, Vector<D>) {
-        pair.symmetric_terms(f.mass, i, p_rho2_i + p_rho2_j)
+    ) -> (Vector<D, R>, Vector<D, R>) {
+        pair.symmetric_terms(f.mass, i, *p_rho2_i + *p_rho2_j)
     }
 }

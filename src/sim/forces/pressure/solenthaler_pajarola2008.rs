@@ -2,6 +2,7 @@
 
 use super::{Fields, Pair, PressureForce, Resolve};
 use crate::sim::forces::Check;
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 
@@ -16,20 +17,20 @@ impl Check for SolenthalerPajarola2008 {}
 
 /// Particle `i`'s mass, pressure and volume.
 #[derive(Clone, Copy)]
-pub struct Own {
-    m: f64,
-    p: f64,
-    vol: f64,
+pub struct Own<R> {
+    m: R,
+    p: R,
+    vol: R,
 }
 
-impl<const D: usize> PressureForce<D> for SolenthalerPajarola2008 {
+impl<const D: usize, R: Real> PressureForce<D, R> for SolenthalerPajarola2008 {
     type Ready = ();
-    type Own = Own;
+    type Own = Own<R>;
 
     fn resolve(&self, _: &Resolve) {}
 
     #[inline(always)]
-    fn own(_: &(), i: usize, f: &Fields<D>) -> Own {
+    fn own(_: &(), i: usize, f: &Fields<D, R>) -> Own<R> {
         Own {
             m: f.mass[i],
             p: f.p[i],
@@ -38,7 +39,7 @@ impl<const D: usize> PressureForce<D> for SolenthalerPajarola2008 {
     }
 
     #[inline(always)]
-    fn accel(_: &(), own: &Own, f: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
+    fn accel(_: &(), own: &Own<R>, f: &Fields<D, R>, pair: &Pair<D, R>) -> Vector<D, R> {
         let j = pair.j;
         let (p_j, v_j) = (f.p[j], f.vol[j]);
         pair.grad * (-(own.p * own.vol * own.vol + p_j * v_j * v_j) / own.m)

@@ -2,6 +2,7 @@
 
 use super::{Fields, Pair, PressureForce, Resolve};
 use crate::sim::forces::Check;
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 
@@ -13,21 +14,21 @@ pub struct Standard {}
 
 impl Check for Standard {}
 
-impl<const D: usize> PressureForce<D> for Standard {
+impl<const D: usize, R: Real> PressureForce<D, R> for Standard {
     type Ready = ();
     /// `1/ρ_i`.
-    type Own = f64;
+    type Own = R;
 
     fn resolve(&self, _: &Resolve) {}
 
     #[inline(always)]
-    fn own(_: &(), i: usize, f: &Fields<D>) -> f64 {
-        1.0 / f.rho[i]
+    fn own(_: &(), i: usize, f: &Fields<D, R>) -> R {
+        R::ONE / f.rho[i]
     }
 
     #[inline(always)]
-    fn accel(_: &(), inv_rho_i: &f64, f: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
+    fn accel(_: &(), inv_rho_i: &R, f: &Fields<D, R>, pair: &Pair<D, R>) -> Vector<D, R> {
         let j = pair.j;
-        pair.grad * (-f.p[j] * f.vol[j] * inv_rho_i)
+        pair.grad * (-f.p[j] * f.vol[j] * *inv_rho_i)
     }
 }

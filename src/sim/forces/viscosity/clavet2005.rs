@@ -3,6 +3,7 @@
 use super::{Fields, Pair, Resolve, ViscousForce};
 use crate::sim::forces::Check;
 use crate::sim::kernel::{Kernel, Linear};
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 
@@ -25,36 +26,36 @@ impl Check for Clavet2005 {}
 
 /// The resolved viscosity: the linear kernel and the coefficients.
 #[derive(Clone, Copy, Debug)]
-pub struct Ready {
-    lin: Linear,
-    sigma: f64,
-    beta: f64,
+pub struct Ready<R: Real> {
+    lin: Linear<R>,
+    sigma: R,
+    beta: R,
 }
 
-impl<const D: usize> ViscousForce<D> for Clavet2005 {
-    type Ready = Ready;
+impl<const D: usize, R: Real> ViscousForce<D, R> for Clavet2005 {
+    type Ready = Ready<R>;
     /// `1 / m_i`.
-    type Own = f64;
+    type Own = R;
 
-    fn resolve(&self, r: &Resolve) -> Ready {
+    fn resolve(&self, r: &Resolve) -> Ready<R> {
         Ready {
             lin: Linear::new::<D>(r.support),
-            sigma: self.sigma,
-            beta: self.beta,
+            sigma: R::of(self.sigma),
+            beta: R::of(self.beta),
         }
     }
 
     #[inline(always)]
-    fn own(_: &Ready, i: usize, f: &Fields<D>) -> f64 {
+    fn own(_: &Ready<R>, i: usize, f: &Fields<D, R>) -> R {
         f.inv_mass[i]
     }
 
     #[inline(always)]
-    fn accel(ready: &Ready, inv_m_i: &f64, _: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
+    fn accel(ready: &Ready<R>, inv_m_i: &R, _: &Fields<D, R>, pair: &Pair<D, R>) -> Vector<D, R> {
         // Receding pairs (`u <= 0`) give a zero term through `max` rather than a branch; the
         // pair's `1/r` and `1/m_i` replace the divisions.
-        let u = (-pair.vij.dot(pair.rij) * pair.inv_r).max(0.0);
-        let lin = Kernel::<D>::w(&ready.lin, pair.r);
-        pair.rij * ((ready.sigma * u + ready.beta * u * u) * lin * (inv_m_i * pair.inv_r))
+        let u = (-pair.vij.dot(pair.rij) * pair.inv_r).max(R::ZERO);
+        let lin = Kernel::<D, R>::w(&ready.lin, pair.r);
+        pair.rij * ((ready.sigma * u + ready.beta * u * u) * lin * (*inv_m_i * pair.inv_r))
     }
 }

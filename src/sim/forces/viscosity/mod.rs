@@ -2,11 +2,12 @@
 //! `v_ij = v_i - v_j`, `r_ij = x_i - x_j` and `∇_i W_ij` (see [`super::Pair`]).
 
 use super::{method_family, Check, Fields, Pair, Resolve};
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 
 /// A viscosity. `Self` holds the definition's parameters; [`ViscousForce::Ready`] the numbers
 /// the pair term needs, resolved once per simulation.
-pub trait ViscousForce<const D: usize>: Check + Send + Sync + 'static {
+pub trait ViscousForce<const D: usize, R: Real = f64>: Check + Send + Sync + 'static {
     /// The resolved numbers of the pair term.
     type Ready: Copy + Send + Sync + 'static;
     /// Quantities of particle `i` shared by all its pairs.
@@ -19,9 +20,14 @@ pub trait ViscousForce<const D: usize>: Check + Send + Sync + 'static {
     /// Resolves the parameters against the simulation's numbers.
     fn resolve(&self, r: &Resolve) -> Self::Ready;
     /// The quantities of fluid particle `i`.
-    fn own(ready: &Self::Ready, i: usize, f: &Fields<D>) -> Self::Own;
+    fn own(ready: &Self::Ready, i: usize, f: &Fields<D, R>) -> Self::Own;
     /// The acceleration of `i` from the pair.
-    fn accel(ready: &Self::Ready, own: &Self::Own, f: &Fields<D>, pair: &Pair<D>) -> Vector<D>;
+    fn accel(
+        ready: &Self::Ready,
+        own: &Self::Own,
+        f: &Fields<D, R>,
+        pair: &Pair<D, R>,
+    ) -> Vector<D, R>;
     /// The accelerations of `i` and of its neighbour `pair.j` from the pair, for a pair loop
     /// that computes each pair once: `j`'s is, to the bit, [`ViscousForce::accel`] of the pair
     /// seen from `j` ([`Pair::reversed`]) with `j`'s own quantities. By default the two calls;
@@ -32,10 +38,10 @@ pub trait ViscousForce<const D: usize>: Check + Send + Sync + 'static {
         ready: &Self::Ready,
         own_i: &Self::Own,
         own_j: &Self::Own,
-        f: &Fields<D>,
-        pair: &Pair<D>,
+        f: &Fields<D, R>,
+        pair: &Pair<D, R>,
         i: usize,
-    ) -> (Vector<D>, Vector<D>) {
+    ) -> (Vector<D, R>, Vector<D, R>) {
         (
             Self::accel(ready, own_i, f, pair),
             Self::accel(ready, own_j, f, &pair.reversed(i)),
@@ -73,7 +79,7 @@ pub struct Inviscid;
 
 impl Check for Inviscid {}
 
-impl<const D: usize> ViscousForce<D> for Inviscid {
+impl<const D: usize, R: Real> ViscousForce<D, R> for Inviscid {
     type Ready = ();
     type Own = ();
     const ACTIVE: bool = false;
@@ -81,10 +87,10 @@ impl<const D: usize> ViscousForce<D> for Inviscid {
     fn resolve(&self, _: &Resolve) {}
 
     #[inline(always)]
-    fn own(_: &(), _: usize, _: &Fields<D>) {}
+    fn own(_: &(), _: usize, _: &Fields<D, R>) {}
 
     #[inline(always)]
-    fn accel(_: &(), _: &(), _: &Fields<D>, _: &Pair<D>) -> Vector<D> {
+    fn accel(_: &(), _: &(), _: &Fields<D, R>, _: &Pair<D, R>) -> Vector<D, R> {
         Vector::ZERO
     }
 }

@@ -2,6 +2,7 @@
 
 use super::{Fields, Pair, Resolve, ViscousForce};
 use crate::sim::forces::Check;
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 
@@ -27,34 +28,34 @@ impl Check for Monaghan1992 {}
 
 /// The resolved viscosity: the coefficients, `c0` and `h`.
 #[derive(Clone, Copy, Debug)]
-pub struct Ready {
-    alpha: f64,
-    beta: f64,
-    c0: f64,
-    h: f64,
+pub struct Ready<R: Real> {
+    alpha: R,
+    beta: R,
+    c0: R,
+    h: R,
 }
 
-impl<const D: usize> ViscousForce<D> for Monaghan1992 {
-    type Ready = Ready;
+impl<const D: usize, R: Real> ViscousForce<D, R> for Monaghan1992 {
+    type Ready = Ready<R>;
     /// `ρ_i`.
-    type Own = f64;
+    type Own = R;
 
-    fn resolve(&self, r: &Resolve) -> Ready {
+    fn resolve(&self, r: &Resolve) -> Ready<R> {
         Ready {
-            alpha: self.alpha,
-            beta: self.beta,
-            c0: r.c0,
-            h: r.h,
+            alpha: R::of(self.alpha),
+            beta: R::of(self.beta),
+            c0: R::of(r.c0),
+            h: R::of(r.h),
         }
     }
 
     #[inline(always)]
-    fn own(_: &Ready, i: usize, f: &Fields<D>) -> f64 {
+    fn own(_: &Ready<R>, i: usize, f: &Fields<D, R>) -> R {
         f.rho[i]
     }
 
     #[inline(always)]
-    fn accel(ready: &Ready, rho_i: &f64, f: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
+    fn accel(ready: &Ready<R>, rho_i: &R, f: &Fields<D, R>, pair: &Pair<D, R>) -> Vector<D, R> {
         match ready.pi(*rho_i, f.rho[pair.j], pair) {
             Some(pi) => pair.grad * (-f.mass[pair.j] * pi),
             None => Vector::ZERO,
@@ -65,13 +66,13 @@ impl<const D: usize> ViscousForce<D> for Monaghan1992 {
     /// commutes), and `∇_j W_ji = -∇_i W_ij` exactly, so `j`'s term is its own side's.
     #[inline(always)]
     fn accel_both(
-        ready: &Ready,
-        rho_i: &f64,
-        rho_j: &f64,
-        f: &Fields<D>,
-        pair: &Pair<D>,
+        ready: &Ready<R>,
+        rho_i: &R,
+        rho_j: &R,
+        f: &Fields<D, R>,
+        pair: &Pair<D, R>,
         i: usize,
-    ) -> (Vector<D>, Vector<D>) {
+    ) -> (Vector<D, R>, Vector<D, R>) {
         match ready.pi(*rho_i, *rho_j, pair) {
             Some(pi) => pair.symmetric_terms(f.mass, i, pi),
             None => (Vector::ZERO, Vector::ZERO),
@@ -79,15 +80,15 @@ impl<const D: usize> ViscousForce<D> for Monaghan1992 {
     }
 }
 
-impl Ready {
+impl<R: Real> Ready<R> {
     /// `Π_ij` of an approaching pair, `None` for a receding one.
     #[inline(always)]
-    fn pi<const D: usize>(&self, rho_i: f64, rho_j: f64, pair: &Pair<D>) -> Option<f64> {
+    fn pi<const D: usize>(&self, rho_i: R, rho_j: R, pair: &Pair<D, R>) -> Option<R> {
         let v_dot_r = pair.vij.dot(pair.rij);
-        if v_dot_r >= 0.0 {
+        if v_dot_r >= R::ZERO {
             return None;
         }
         let mu = self.h * v_dot_r * pair.inv_r2_eta2;
-        Some((-self.alpha * self.c0 * mu + self.beta * mu * mu) / (0.5 * (rho_i + rho_j)))
+        Some((-self.alpha * self.c0 * mu + self.beta * mu * mu) / (R::of(0.5) * (rho_i + rho_j)))
     }
 }

@@ -2,6 +2,7 @@
 
 use super::{Fields, Pair, Resolve, ViscousForce};
 use crate::sim::forces::{Check, MAX_KINDS};
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 
@@ -17,23 +18,23 @@ impl Check for Morris1997 {}
 
 /// Particle `i`'s `μ_i` and `ρ_i`.
 #[derive(Clone, Copy)]
-pub struct Own {
-    mu: f64,
-    rho: f64,
+pub struct Own<R> {
+    mu: R,
+    rho: R,
 }
 
-impl<const D: usize> ViscousForce<D> for Morris1997 {
+impl<const D: usize, R: Real> ViscousForce<D, R> for Morris1997 {
     /// `μ` of each fluid kind.
-    type Ready = [f64; MAX_KINDS];
-    type Own = Own;
+    type Ready = [R; MAX_KINDS];
+    type Own = Own<R>;
     const PHYSICAL: bool = true;
 
-    fn resolve(&self, r: &Resolve) -> [f64; MAX_KINDS] {
-        r.dynamic_viscosity()
+    fn resolve(&self, r: &Resolve) -> [R; MAX_KINDS] {
+        r.dynamic_viscosity().map(R::of)
     }
 
     #[inline(always)]
-    fn own(mu: &[f64; MAX_KINDS], i: usize, f: &Fields<D>) -> Own {
+    fn own(mu: &[R; MAX_KINDS], i: usize, f: &Fields<D, R>) -> Own<R> {
         Own {
             mu: mu[f.kind[i].index()],
             rho: f.rho[i],
@@ -41,7 +42,7 @@ impl<const D: usize> ViscousForce<D> for Morris1997 {
     }
 
     #[inline(always)]
-    fn accel(mu: &[f64; MAX_KINDS], own: &Own, f: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
+    fn accel(mu: &[R; MAX_KINDS], own: &Own<R>, f: &Fields<D, R>, pair: &Pair<D, R>) -> Vector<D, R> {
         let j = pair.j;
         let mu_j = if f.kind[j].is_fluid() {
             mu[f.kind[j].index()]

@@ -2,6 +2,7 @@
 
 use super::{Fields, Pair, Resolve, ViscousForce};
 use crate::sim::forces::{Check, MAX_KINDS};
+use crate::sim::real::Real;
 use crate::sim::vector::Vector;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -20,12 +21,12 @@ impl Check for Mueller2003 {}
 /// `45 (H - r)/(π H^6)` in 3-D. The constant makes `Σ_j V_j (A_j - A_i) ∇²W` exact for
 /// quadratic fields.
 #[derive(Clone, Copy, Debug)]
-pub struct MuellerLaplacian {
-    support: f64,
-    c: f64,
+pub struct MuellerLaplacian<R: Real = f64> {
+    support: R,
+    c: R,
 }
 
-impl MuellerLaplacian {
+impl<R: Real> MuellerLaplacian<R> {
     /// The Laplacian for support radius `support` in `D` dimensions.
     pub fn new<const D: usize>(support: f64) -> Self {
         let c = match D {
@@ -33,44 +34,47 @@ impl MuellerLaplacian {
             3 => 45.0 / (PI * support.powi(6)),
             _ => 2.0 * 3.0 / support.powi(3),
         };
-        MuellerLaplacian { support, c }
+        MuellerLaplacian {
+            support: R::of(support),
+            c: R::of(c),
+        }
     }
 
     /// `∇²W_visc(r)`.
     #[inline(always)]
-    pub fn at(&self, r: f64) -> f64 {
-        (self.c * (self.support - r)).max(0.0)
+    pub fn at(&self, r: R) -> R {
+        (self.c * (self.support - r)).max(R::ZERO)
     }
 }
 
 /// The resolved viscosity: the Laplacian and `μ` of each fluid kind.
 #[derive(Clone, Copy, Debug)]
-pub struct Ready {
-    lap: MuellerLaplacian,
-    mu: [f64; MAX_KINDS],
+pub struct Ready<R: Real> {
+    lap: MuellerLaplacian<R>,
+    mu: [R; MAX_KINDS],
 }
 
 /// Particle `i`'s `μ_i` and `ρ_i`.
 #[derive(Clone, Copy)]
-pub struct Own {
-    mu: f64,
-    rho: f64,
+pub struct Own<R> {
+    mu: R,
+    rho: R,
 }
 
-impl<const D: usize> ViscousForce<D> for Mueller2003 {
-    type Ready = Ready;
-    type Own = Own;
+impl<const D: usize, R: Real> ViscousForce<D, R> for Mueller2003 {
+    type Ready = Ready<R>;
+    type Own = Own<R>;
     const PHYSICAL: bool = true;
 
-    fn resolve(&self, r: &Resolve) -> Ready {
+    fn resolve(&self, r: &Resolve) -> Ready<R> {
         Ready {
             lap: MuellerLaplacian::new::<D>(r.support),
-            mu: r.dynamic_viscosity(),
+            mu: r.dynamic_viscosity().map(R::of),
         }
     }
 
     #[inline(always)]
-    fn own(ready: &Ready, i: usize, f: &Fields<D>) -> Own {
+    fn own(ready: &Ready<R>, i: usize, f: &Fields<D, R>) -> Own<R> {
         Own {
             mu: ready.mu[f.kind[i].index()],
             rho: f.rho[i],
@@ -78,7 +82,7 @@ impl<const D: usize> ViscousForce<D> for Mueller2003 {
     }
 
     #[inline(always)]
-    fn accel(ready: &Ready, own: &Own, f: &Fields<D>, pair: &Pair<D>) -> Vector<D> {
+    fn accel(ready: &Ready<R>, own: &Own<R>, f: &Fields<D, R>, pair: &Pair<D, R>) -> Vector<D, R> {
         let j = pair.j;
         let lap = ready.lap.at(pair.r);
         pair.vij * (-own.mu * f.mass[j] * lap / (own.rho * f.rho[j]))
