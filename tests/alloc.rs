@@ -1,10 +1,11 @@
 //! A warm simulation step allocates nothing: a counting global allocator (which needs a test
-//! binary of its own) counts heap allocations during steps after a warm-up, for WCSPH and the
-//! report's method and DFSPH, on 1 and 2 threads, in 2-D and in 3-D.
+//! binary of its own) counts heap allocations during steps after a warm-up, for WCSPH (in f64 and
+//! f32), the report's method and DFSPH, on 1 and 2 threads, in 2-D and in 3-D.
 
 use sphlab::physics::Physics;
 use sphlab::scene::Scene;
 use sphlab::setup;
+use sphlab::sim::evaluate::Compiled;
 use sphlab::sim::method::Method;
 use sphlab::sim::stability::Limits;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -41,6 +42,13 @@ viscosity = { monaghan1992 = { alpha = 0.01 } }
 density_diffusion = { molteni_colagrossi2009 = {} }
 "#;
 
+/// [`WCSPH`] with the particle state and the step in single precision.
+const WCSPH_F32: &str = r#"
+viscosity = { monaghan1992 = { alpha = 0.01 } }
+density_diffusion = { molteni_colagrossi2009 = {} }
+precision = "f32"
+"#;
+
 const REPORT: &str = r#"
 kernel = "poly6"
 h_factor = 3.0
@@ -59,8 +67,9 @@ h_factor = 1.0
 time_step = { cfl = { courant = 0.4, max_dt = 0.001 } }
 "#;
 
-/// The dam break at spacing 0.05 m in 2-D; in 3-D at 0.1 m in a tank 0.4 m broad.
-fn allocations_in_warm_steps<const D: usize>(method: &str, threads: usize) -> usize {
+/// The dam break at spacing 0.05 m in 2-D; in 3-D at 0.1 m in a tank 0.4 m broad; the state
+/// in `R`.
+fn allocations_in<const D: usize, R: Compiled>(method: &str, threads: usize) -> usize {
     let text = if D == 3 {
         "kind = \"dam_break\"\ndim = 3\nbreadth = 0.4\nspacing = 0.1"
     } else {
@@ -73,7 +82,8 @@ fn allocations_in_warm_steps<const D: usize>(method: &str, threads: usize) -> us
         .build()
         .unwrap();
     pool.install(|| {
-        let mut s = setup::build::<D>(&scene, &method, &Physics::default(), &Limits::default(), 1);
+        let limits = Limits::default();
+        let mut s = setup::build_in::<D, R>(&scene, &method, &Physics::default(), &limits, 1);
         for _ in 0..5 {
             s.sim.advance().expect("warm-up is stable");
         }
@@ -96,6 +106,11 @@ fn allocations_in_warm_steps<const D: usize>(method: &str, threads: usize) -> us
     })
 }
 
+/// [`allocations_in`] in `f64`.
+fn allocations_in_warm_steps<const D: usize>(method: &str, threads: usize) -> usize {
+    allocations_in::<D, f64>(method, threads)
+}
+
 #[test]
 fn warm_steps_allocate_nothing() {
     // Control: the counter sees an allocation.
@@ -112,6 +127,17 @@ fn warm_steps_allocate_nothing() {
             assert_eq!(
                 n, 0,
                 "dfsph in {dim}-D on {threads} threads: {n} allocations in 10 warm steps"
+            );
+        }
+    }
+    for threads in [1, 2] {
+        for (dim, n) in [
+            (2, allocations_in::<2, f32>(WCSPH_F32, threads)),
+            (3, allocations_in::<3, f32>(WCSPH_F32, threads)),
+        ] {
+            assert_eq!(
+                n, 0,
+                "wcsph in f32 in {dim}-D on {threads} threads: {n} allocations in 10 warm steps"
             );
         }
     }

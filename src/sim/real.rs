@@ -8,7 +8,7 @@
 //! scene's geometry, time, the step size, the methods' parameters) stays `f64` and is rounded
 //! to `R` where the step uses it; diagnostics read the state widened to `f64`.
 
-use std::fmt::{Debug, Display};
+use std::fmt::Debug;
 use std::iter::Sum;
 use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
@@ -19,7 +19,6 @@ pub trait Real:
     + Sync
     + 'static
     + Debug
-    + Display
     + Default
     + PartialEq
     + PartialOrd
@@ -38,10 +37,6 @@ pub trait Real:
     const ZERO: Self;
     /// One.
     const ONE: Self;
-    /// Positive infinity.
-    const INFINITY: Self;
-    /// The name a definition gives it (`"f64"`, `"f32"`).
-    const NAME: &'static str;
     /// `x` rounded to nearest (exact for `f64`).
     fn of(x: f64) -> Self;
     /// The value widened to `f64` (exact).
@@ -67,12 +62,10 @@ pub trait Real:
 }
 
 macro_rules! real {
-    ($t:ident, $name:literal) => {
+    ($t:ident) => {
         impl Real for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
-            const INFINITY: Self = $t::INFINITY;
-            const NAME: &'static str = $name;
             #[inline(always)]
             fn of(x: f64) -> Self {
                 x as $t
@@ -121,5 +114,5 @@ macro_rules! real {
     };
 }
 
-real!(f64, "f64");
-real!(f32, "f32");
+real!(f64);
+real!(f32);
